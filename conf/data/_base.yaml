@@ -1,0 +1,17 @@
+# What every corpus shares: the feature pipeline and batching (gesture_lit/data/datamodule.py).
+_target_: gesture_lit.data.datamodule.GestureDataModule
+cache_dir: ${paths.cache_dir}/features
+# The paper's 11 upper-body joints (33 values a frame); Head_End is the Head's End Site.
+joints: [Spine, Spine1, Neck, Head, Head_End, LeftArm, LeftForeArm, LeftHand, RightArm, RightForeArm, RightHand]
+fps: 20.0                   # model frame rate
+resample_method: interpolate # interpolate (time-based, any rate) | paper (24 fps: drop every 6th; 100: every 5th)
+translation_channels: false # the paper ignores all position channels (root fixed at its OFFSET)
+align_tolerance_s: 1.0      # larger speech/motion duration mismatch is an error
+n_mfcc: 26                  # MFCCs per frame for the deterministic baseline
+batch_size: 32              # m in Algorithm 1: random whole sequences per batch
+iterations_per_epoch: null  # iterations between epoch ends; null: one pass over the training set
+chunk_frames: null          # null trains on whole utterances (paper); an int cuts them into chunks
+eval_batch_size: 16
+num_workers: 0
+seed: ${seed}
+progress: true

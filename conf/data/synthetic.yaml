@@ -1,0 +1,15 @@
+# The embedded corpus (gesture_lit/data/synthetic.py): generated on first use into the cache, then read
+# through the same WAV + BVH pipeline as a real corpus. Its p(gesture | speech) is known and multimodal.
+defaults:
+  - _base
+corpus:
+  _target_: gesture_lit.data.corpus.SyntheticCorpus
+  root: ${paths.cache_dir}/synthetic
+  n_train: 128          # training utterances (ids 20, 21, ...)
+  n_dev: 16             # dev utterances (odd ids from 1093)
+  n_test: 16            # test utterances (even ids from 1092)
+  seed: 0               # the corpus's own seed (independent of the run's seed)
+  min_duration_s: 4.0   # utterance durations are uniform in [min, max] seconds
+  max_duration_s: 12.0
+  sample_rate: 22050    # Hz
+  motion_fps: [24, 100] # BVH frame rates, alternating between files (both occur in the paper's corpus)

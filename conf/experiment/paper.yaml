@@ -1,0 +1,21 @@
+# @package _global_
+# The paper's settings (Wu et al. 2021 and the official code): use with its corpus,
+#   python train.py data=takeuchi data.corpus.root=/path experiment=paper
+net:
+  embed_dim: 64
+  hidden_size: 128
+  num_layers: 2
+gan:
+  lr: 1.0e-4
+  betas: [0.9, 0.999]
+  unroll_steps: 10
+  unroll_style: paper
+  gradient_clip: null
+data:
+  batch_size: 32
+  chunk_frames: null      # whole sequences
+trainer:
+  max_steps: 1000         # the paper keeps the generator of iteration 1000
+  val_check_interval: 100
+baseline:
+  autoencoder_iterations: 1000

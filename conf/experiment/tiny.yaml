@@ -1,0 +1,27 @@
+# @package _global_
+# A preset for tests and smoke runs: a few seconds on a CPU. Not a result.
+net:
+  embed_dim: 8
+  hidden_size: 8
+  num_layers: 1
+gan:
+  lr: 1.0e-3
+  betas: [0.5, 0.9]
+  unroll_steps: 2
+data:
+  corpus:
+    n_train: 4
+    n_dev: 2
+    n_test: 2
+    min_duration_s: 2.0
+    max_duration_s: 3.0
+  batch_size: 2
+  progress: false
+trainer:
+  max_steps: 4
+  val_check_interval: 2
+  enable_progress_bar: false
+baseline:
+  autoencoder_iterations: 2
+eval:
+  seeds: [0, 1]

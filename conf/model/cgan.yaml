@@ -1,0 +1,18 @@
+# Plain conditional GAN (Algorithm 1 with no unrolled steps): the CGAN* row of Table 1.
+_target_: gesture_lit.models.gan.GanModule
+noise_dim: 10                    # size of z (paper: 10)
+embed_dim: ${net.embed_dim}
+hidden_size: ${net.hidden_size}
+num_layers: ${net.num_layers}
+lr_generator: ${gan.lr}
+lr_discriminator: ${gan.lr}
+betas: ${gan.betas}
+unroll_steps: 0
+unroll_style: ${gan.unroll_style}
+gradient_clip: ${gan.gradient_clip}
+train_noise: repeat              # one z per sequence during training (paper)
+eval_noise: ${noise.kind}        # noise kind for validation and generation
+chunk_frames: ${noise.F}
+p_repeat: ${noise.p_repeat}
+figure_every: 1                  # log a wrist-height figure every N validations
+validation_seed: 1234            # fixed noise for dev-set validation

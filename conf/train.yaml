@@ -1,0 +1,47 @@
+# Entry config of train.py. Compose with groups, e.g.
+#   python train.py model=cgan seed=3
+#   python train.py -m noise.F=20,30,40,50,60
+#   python train.py data=takeuchi data.corpus.root=/data/takeuchi experiment=paper
+defaults:
+  - _self_
+  - paths: default
+  - hydra: default
+  - data: synthetic
+  - model: unrolled_cgan
+  - noise: repeat
+  - trainer: cpu
+  - logger: tensorboard
+  - callbacks: default
+  - experiment: quick
+
+task_name: train
+# Seed of everything (python, numpy, torch, dataloader workers). 0 is a seed like any other.
+seed: 0
+
+# Shared network sizes; each model config takes the ones it uses.
+net:
+  embed_dim: 64      # width of the per-frame linear layers before the LSTMs (paper: 64)
+  hidden_size: 128   # LSTM hidden units per direction (paper: 128)
+  num_layers: 2      # stacked bidirectional LSTM layers (paper: 2)
+
+# Shared GAN optimisation settings (experiment presets set them; cgan ignores unroll_steps).
+gan:
+  lr: 1.0e-4            # Adam learning rate of G and D (paper: 1e-4)
+  betas: [0.9, 0.999]   # Adam betas (paper: PyTorch's defaults)
+  unroll_steps: 10      # k in Algorithm 1 (official code: 10)
+  unroll_style: paper   # paper | official (see gesture_lit/models/gan.py)
+  gradient_clip: null   # max grad norm of G and D; null: no clipping
+
+# Deterministic baseline schedule (experiment presets set it).
+baseline:
+  autoencoder_iterations: 300   # iterations of the autoencoder stage; the rest of trainer.max_steps trains SpeechE
+
+# Resume a run: the path of a checkpoint to continue from (Lightning restores optimizers and step counts).
+ckpt_path: null
+
+# Evaluation at the end of training (test split).
+eval:
+  seeds: [0, 1, 2, 3, 4]   # generation seeds; the paper averages 5 KDE computations
+  # A run whose samples with different noise differ by less than this fraction of the real data's spread
+  # has collapsed (its generator ignores z); its metrics.json says so.
+  collapse_fraction: 0.02

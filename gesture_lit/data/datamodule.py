@@ -1,0 +1,336 @@
+"""`GestureDataModule`: a corpus's splits as scaled, padded batches of whole utterances.
+
+- Features come from `gesture_lit.data.prepare` (cached), one dict of arrays per utterance.
+- Min-max scalers map speech features, MFCCs and poses to (-1, 1); they are fit on the training split only,
+  travel in the checkpoint (`state_dict`) and invert generated poses back to file units for evaluation.
+- Training batches follow Algorithm 1 of the paper: each iteration draws a random batch of `batch_size` whole
+  sequences. A model that needs several independent batches per iteration (the unrolled discriminator steps)
+  asks for `batches_per_iteration` of them; they arrive concatenated in one padded batch, in order, and the
+  model splits them (`split_batch`).
+- Batches are dicts: "speech" (B, T, 6), "mfcc" (B, T, n_mfcc), "motion" (B, T, D) float32, zero after each
+  sequence's length; "lengths" (B,) int64; "names" list of str.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import lightning as L
+import numpy as np
+import torch
+from torch.utils.data import DataLoader, Dataset, Sampler
+
+from gesture_lit.data.corpus import CorpusSplits
+from gesture_lit.data.prepare import ARRAY_KEYS, FeatureCache, FeatureSettings, load_features
+
+log = logging.getLogger(__name__)
+
+
+class MinMaxScaler:
+    """Per-dimension affine map of [min, max] (fit on training frames) onto [-1, 1].
+
+    Dimensions that are constant in the training data map to 0 (their range is treated as 1).
+    """
+
+    def __init__(self, data_min: np.ndarray | None = None, data_max: np.ndarray | None = None):
+        self.data_min = None if data_min is None else np.asarray(data_min, dtype=np.float64)
+        self.data_max = None if data_max is None else np.asarray(data_max, dtype=np.float64)
+
+    def fit(self, frames: np.ndarray) -> MinMaxScaler:
+        """frames: (N, D)."""
+        self.data_min = frames.min(axis=0).astype(np.float64)
+        self.data_max = frames.max(axis=0).astype(np.float64)
+        return self
+
+    def _scale(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.data_min is None:
+            raise RuntimeError("MinMaxScaler used before fit")
+        span = self.data_max - self.data_min
+        span = np.where(span > 1e-12, span, 1.0)
+        return self.data_min + span / 2, span / 2
+
+    def transform(self, x):
+        """x: (..., D) numpy array or torch tensor; returns the same type."""
+        centre, half = self._scale()
+        if isinstance(x, torch.Tensor):
+            return (x - torch.as_tensor(centre, dtype=x.dtype, device=x.device)) / torch.as_tensor(
+                half, dtype=x.dtype, device=x.device
+            )
+        return ((x - centre) / half).astype(np.asarray(x).dtype)
+
+    def inverse_transform(self, x):
+        """Inverse of `transform`: (..., D) scaled values back to the original units."""
+        centre, half = self._scale()
+        if isinstance(x, torch.Tensor):
+            return x * torch.as_tensor(half, dtype=x.dtype, device=x.device) + torch.as_tensor(
+                centre, dtype=x.dtype, device=x.device
+            )
+        return (x * half + centre).astype(np.asarray(x).dtype)
+
+    def state_dict(self) -> dict[str, list[float]]:
+        return {"data_min": self.data_min.tolist(), "data_max": self.data_max.tolist()}
+
+    @classmethod
+    def from_state_dict(cls, state: dict) -> MinMaxScaler:
+        return cls(np.asarray(state["data_min"]), np.asarray(state["data_max"]))
+
+
+class SequenceDataset(Dataset):
+    """Whole (or chunked) utterances as dicts of float32 tensors plus their name."""
+
+    def __init__(self, items: Sequence[dict[str, np.ndarray]], names: Sequence[str]):
+        self.items = list(items)
+        self.names = list(names)
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def __getitem__(self, index: int) -> dict:
+        item = {k: torch.from_numpy(np.ascontiguousarray(self.items[index][k])) for k in ARRAY_KEYS}
+        item["name"] = self.names[index]
+        return item
+
+
+def pad_collate(items: Sequence[dict]) -> dict:
+    """Pad sequences with zeros to the longest in the batch; see the module docstring for the layout."""
+    lengths = torch.tensor([len(item["motion"]) for item in items], dtype=torch.long)
+    batch = {
+        key: torch.nn.utils.rnn.pad_sequence([item[key] for item in items], batch_first=True)
+        for key in ARRAY_KEYS
+    }
+    batch["lengths"] = lengths
+    batch["names"] = [item["name"] for item in items]
+    return batch
+
+
+def split_batch(batch: dict, parts: int) -> list[dict]:
+    """Cut a concatenated batch (see `RandomBatchSampler`) into `parts` equal batches, each trimmed to its
+    own longest sequence."""
+    size = len(batch["lengths"])
+    if size % parts:
+        raise ValueError(f"a batch of {size} sequences cannot be split into {parts} equal parts")
+    step = size // parts
+    pieces = []
+    for start in range(0, size, step):
+        lengths = batch["lengths"][start : start + step]
+        longest = int(lengths.max())
+        piece = {key: batch[key][start : start + step, :longest] for key in ARRAY_KEYS}
+        piece["lengths"] = lengths
+        piece["names"] = batch["names"][start : start + step]
+        pieces.append(piece)
+    return pieces
+
+
+class RandomBatchSampler(Sampler[list[int]]):
+    """Each element is one training iteration: `batches_per_iteration` independent random batches of
+    `batch_size` distinct sequences, concatenated. Seeded; a new epoch continues the random stream.
+
+    `iterations_per_epoch` only sets how often Lightning's epoch hooks run; training length is set by the
+    trainer's iteration budget.
+    """
+
+    def __init__(
+        self,
+        n_sequences: int,
+        batch_size: int,
+        batches_per_iteration: int = 1,
+        iterations_per_epoch: int | None = None,
+        seed: int = 0,
+    ):
+        if n_sequences < 1:
+            raise ValueError("RandomBatchSampler needs at least one sequence")
+        self.n_sequences = n_sequences
+        self.batch_size = min(batch_size, n_sequences)
+        self.batches_per_iteration = batches_per_iteration
+        self.iterations_per_epoch = iterations_per_epoch or max(1, math.ceil(n_sequences / self.batch_size))
+        self.seed = seed
+        self.epoch = 0
+
+    def __len__(self) -> int:
+        return self.iterations_per_epoch
+
+    def __iter__(self) -> Iterator[list[int]]:
+        rng = np.random.default_rng([self.seed, self.epoch])
+        self.epoch += 1
+        for _ in range(self.iterations_per_epoch):
+            indices: list[int] = []
+            for _ in range(self.batches_per_iteration):
+                indices.extend(rng.choice(self.n_sequences, size=self.batch_size, replace=False).tolist())
+            yield indices
+
+
+def chunk_sequences(
+    items: Sequence[dict[str, np.ndarray]], names: Sequence[str], chunk_frames: int
+) -> tuple[list[dict[str, np.ndarray]], list[str]]:
+    """Cut each utterance into non-overlapping chunks of `chunk_frames` frames (a shorter remainder of at least
+    half a chunk is kept, as is a whole utterance shorter than one chunk)."""
+    chunks, chunk_names = [], []
+    for item, name in zip(items, names):
+        length = len(item["motion"])
+        starts = range(0, max(length - chunk_frames // 2, 1), chunk_frames)
+        for start in starts:
+            chunks.append({k: item[k][start : start + chunk_frames] for k in ARRAY_KEYS})
+            chunk_names.append(f"{name}@{start}")
+    return chunks, chunk_names
+
+
+class GestureDataModule(L.LightningDataModule):
+    """Train / dev / test splits of a corpus, scaled to (-1, 1), as padded batches.
+
+    Args:
+        corpus: an object with `.splits() -> CorpusSplits` (see `gesture_lit.data.corpus`).
+        cache_dir: folder of the feature cache.
+        joints: BVH node names that form the pose (the paper's 11 upper-body joints by default in conf).
+        fps, resample_method, translation_channels, align_tolerance_s, n_mfcc: see `FeatureSettings`.
+        batch_size: sequences per random training batch (m in Algorithm 1; 32 in the paper).
+        batches_per_iteration: independent random batches per training iteration (set by the model).
+        iterations_per_epoch: training iterations between epoch ends (validation); default one pass.
+        chunk_frames: None trains on whole utterances (the paper); an int cuts training utterances into chunks.
+        eval_batch_size: sequences per dev/test batch (in file order).
+        num_workers: DataLoader workers.
+        seed: seed of the training batch sampler.
+        progress: show a progress bar while extracting features.
+    """
+
+    def __init__(
+        self,
+        corpus,
+        cache_dir: str | Path,
+        joints: Sequence[str],
+        fps: float = 20.0,
+        resample_method: str = "interpolate",
+        translation_channels: bool = False,
+        align_tolerance_s: float = 1.0,
+        n_mfcc: int = 26,
+        batch_size: int = 32,
+        batches_per_iteration: int = 1,
+        iterations_per_epoch: int | None = None,
+        chunk_frames: int | None = None,
+        eval_batch_size: int = 16,
+        num_workers: int = 0,
+        seed: int = 0,
+        progress: bool = True,
+    ):
+        super().__init__()
+        self.corpus = corpus
+        self.cache = FeatureCache(cache_dir)
+        self.settings = FeatureSettings(
+            fps=fps,
+            joints=tuple(joints),
+            resample_method=resample_method,
+            translation_channels=translation_channels,
+            align_tolerance_s=align_tolerance_s,
+            n_mfcc=n_mfcc,
+        )
+        if batch_size < 1 or batches_per_iteration < 1:
+            raise ValueError("batch_size and batches_per_iteration must be >= 1")
+        if chunk_frames is not None and chunk_frames < 2:
+            raise ValueError(f"chunk_frames must be None or >= 2, got {chunk_frames}")
+        self.batch_size = batch_size
+        self.batches_per_iteration = batches_per_iteration
+        self.iterations_per_epoch = iterations_per_epoch
+        self.chunk_frames = chunk_frames
+        self.eval_batch_size = eval_batch_size
+        self.num_workers = num_workers
+        self.seed = seed
+        self.progress = progress
+        self.splits: CorpusSplits | None = None
+        self.features: dict[str, list[dict[str, np.ndarray]]] = {}
+        self.scalers: dict[str, MinMaxScaler] = {}
+        self.datasets: dict[str, SequenceDataset] = {}
+        self.extracted = 0
+
+    # -- preparation -------------------------------------------------------------------------------------
+    def prepare_data(self) -> None:
+        """List the corpus (generating the synthetic one if needed) and fill the feature cache."""
+        self._load_split_features()
+
+    def _load_split_features(self) -> None:
+        if self.features:
+            return
+        self.splits = self.corpus.splits()
+        for split in ("train", "dev", "test"):
+            self.features[split], extracted = load_features(
+                self.splits[split], self.settings, self.cache, self.progress, f"features ({split})"
+            )
+            self.extracted += extracted
+
+    def setup(self, stage: str | None = None) -> None:
+        self._load_split_features()
+        if not self.scalers:
+            train = self.features["train"]
+            self.scalers = {
+                key: MinMaxScaler().fit(np.concatenate([item[key] for item in train])) for key in ARRAY_KEYS
+            }
+        for split in ("train", "dev", "test"):
+            items = [self.scale(item) for item in self.features[split]]
+            names = [u.name for u in self.splits[split]]
+            if split == "train" and self.chunk_frames:
+                items, names = chunk_sequences(items, names, self.chunk_frames)
+            self.datasets[split] = SequenceDataset(items, names)
+
+    def scale(self, item: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return {key: self.scalers[key].transform(item[key]) for key in ARRAY_KEYS}
+
+    def unscale_motion(self, motion):
+        """(..., D) scaled poses -> file units (numpy or torch)."""
+        return self.scalers["motion"].inverse_transform(motion)
+
+    def summary(self) -> str:
+        lengths = [len(item["motion"]) for split in self.features.values() for item in split]
+        return (
+            f"{self.splits.summary()}; {sum(lengths) / self.settings.fps / 60:.1f} min at "
+            f"{self.settings.fps:g} fps ({min(lengths)} to {max(lengths)} frames per utterance); "
+            f"{self.extracted} extracted, {len(lengths) - self.extracted} from the cache at {self.cache.root}"
+        )
+
+    # -- dimensions the models need ------------------------------------------------------------------------
+    @property
+    def speech_dim(self) -> int:
+        return self.features["train"][0]["speech"].shape[1]
+
+    @property
+    def pose_dim(self) -> int:
+        return self.features["train"][0]["motion"].shape[1]
+
+    # -- loaders ----------------------------------------------------------------------------------------
+    def train_dataloader(self) -> DataLoader:
+        sampler = RandomBatchSampler(
+            len(self.datasets["train"]),
+            self.batch_size,
+            self.batches_per_iteration,
+            self.iterations_per_epoch,
+            self.seed,
+        )
+        return DataLoader(
+            self.datasets["train"],
+            batch_sampler=sampler,
+            collate_fn=pad_collate,
+            num_workers=self.num_workers,
+            persistent_workers=self.num_workers > 0,
+        )
+
+    def _eval_loader(self, split: str) -> DataLoader:
+        return DataLoader(
+            self.datasets[split],
+            batch_size=self.eval_batch_size,
+            shuffle=False,
+            collate_fn=pad_collate,
+            num_workers=self.num_workers,
+        )
+
+    def val_dataloader(self) -> DataLoader:
+        return self._eval_loader("dev")
+
+    def test_dataloader(self) -> DataLoader:
+        return self._eval_loader("test")
+
+    # -- checkpoint state: the scalers travel with the model ----------------------------------------------
+    def state_dict(self) -> dict:
+        return {"scalers": {key: scaler.state_dict() for key, scaler in self.scalers.items()}}
+
+    def load_state_dict(self, state_dict: dict) -> None:
+        self.scalers = {key: MinMaxScaler.from_state_dict(s) for key, s in state_dict["scalers"].items()}

@@ -1,0 +1,111 @@
+"""What every gesture model shares: iteration accounting, dev-set validation and its TensorBoard output.
+
+A subclass implements `generate(batch, noise=None)` (scaled poses, (B, T, D)) and `training_step`. Validation
+generates the dev split with fixed noise and logs, in original units (the data module's scaler inverts):
+- `val/kde`: the paper's KDE log-likelihood of the real dev frames under the generated ones (one seed);
+- `val/mse`: mean squared error against the real poses (file units squared);
+- `val/noise_spread`: mean distance between two generations of the same utterance with different noise
+  (0 for a deterministic model), in file units per value;
+- a figure of one dev utterance's wrist heights, generated against real, every `figure_every` validations.
+
+Iterations: under manual optimization Lightning's `global_step` counts every optimizer step, so a model
+declares `steps_per_iteration` and the training script converts an iteration budget into trainer steps.
+"""
+
+from __future__ import annotations
+
+import lightning as L
+import numpy as np
+import torch
+
+from gesture_lit.eval.kde import kde_log_likelihood
+from gesture_lit.models.networks import length_mask
+
+
+class GestureModule(L.LightningModule):
+    """Base class; see the module docstring."""
+
+    is_generative: bool = True
+    steps_per_iteration: int = 1
+
+    def __init__(self, figure_every: int = 1, validation_seed: int = 1234):
+        super().__init__()
+        self.figure_every = figure_every
+        self.validation_seed = validation_seed
+        self._val_outputs: list[dict] = []
+        self._validations = 0
+
+    @property
+    def iteration(self) -> int:
+        """Training iterations completed (Algorithm 1 iterations, not optimizer steps)."""
+        return self.trainer.global_step // self.steps_per_iteration if self._trainer is not None else 0
+
+    def generate(self, batch: dict, noise: torch.Tensor | None = None) -> torch.Tensor:
+        raise NotImplementedError
+
+    def noise_for(self, batch: dict, generator: torch.Generator | None = None) -> torch.Tensor | None:
+        """Noise of the kind this model generates with at evaluation time; None for deterministic models."""
+        return None
+
+    # -- validation ---------------------------------------------------------------------------------------
+    def on_validation_epoch_start(self) -> None:
+        self._val_outputs = []
+
+    def validation_step(self, batch: dict, batch_idx: int) -> None:
+        generator = torch.Generator().manual_seed(self.validation_seed + batch_idx)
+        first = self.generate(batch, self.noise_for(batch, generator))
+        second = self.generate(batch, self.noise_for(batch, generator)) if self.is_generative else first
+        self._val_outputs.append(
+            {
+                "generated": first.detach().cpu(),
+                "second": second.detach().cpu(),
+                "real": batch["motion"].detach().cpu(),
+                "lengths": batch["lengths"].cpu(),
+            }
+        )
+
+    def on_validation_epoch_end(self) -> None:
+        if not self._val_outputs or self.trainer.sanity_checking:
+            return
+        datamodule = self.trainer.datamodule
+        generated, second, real = [], [], []
+        for out in self._val_outputs:
+            mask = length_mask(out["lengths"], out["real"].shape[1])
+            generated.append(out["generated"][mask])
+            second.append(out["second"][mask])
+            real.append(out["real"][mask])
+        generated = datamodule.unscale_motion(torch.cat(generated).double()).numpy()
+        second = datamodule.unscale_motion(torch.cat(second).double()).numpy()
+        real = datamodule.unscale_motion(torch.cat(real).double()).numpy()
+        n_sequences = sum(len(out["lengths"]) for out in self._val_outputs)
+        score = kde_log_likelihood(generated, real, n_sequences=n_sequences)
+        metrics = {
+            "val/kde": float(score.mean),
+            "val/kde_bandwidth": float(score.bandwidth),
+            "val/mse": float(np.mean((generated - real) ** 2)),
+            "val/noise_spread": float(np.mean(np.abs(generated - second))),
+            "val/real_spread": float(np.mean(np.abs(real - real.mean(axis=0)))),
+        }
+        self.log_dict(metrics, prog_bar=False)
+        self.log("val_kde", metrics["val/kde"], prog_bar=True, logger=False)
+        if self.figure_every and self._validations % self.figure_every == 0:
+            self._log_figure(self._val_outputs[0], datamodule)
+        self._validations += 1
+
+    def _log_figure(self, out: dict, datamodule) -> None:
+        experiment = getattr(self.logger, "experiment", None)
+        if experiment is None or not hasattr(experiment, "add_figure"):
+            return
+        from gesture_lit.eval.plots import wrist_height_figure
+
+        length = int(out["lengths"][0])
+        generated = datamodule.unscale_motion(out["generated"][0, :length].double()).numpy()
+        real = datamodule.unscale_motion(out["real"][0, :length].double()).numpy()
+        figure = wrist_height_figure(generated, real, datamodule.settings.joints, datamodule.settings.fps)
+        experiment.add_figure("dev/wrist_height", figure, global_step=self.iteration)
+
+    # -- helpers for subclasses -------------------------------------------------------------------------
+    @staticmethod
+    def grad_norm(parameters) -> float:
+        norms = [p.grad.detach().norm() for p in parameters if p.grad is not None]
+        return float(torch.linalg.vector_norm(torch.stack(norms))) if norms else 0.0

@@ -1,0 +1,195 @@
+"""The conditional GAN of Wu et al. (2021), trained by their simplified unrolled-GAN schedule (Algorithm 1).
+
+One training iteration (one `training_step` call):
+1. one discriminator step on a random batch: real poses against G(z, s) for the batch's speech s;
+2. save D's parameters (and, in the paper's style, its optimizer state);
+3. `unroll_steps` more D steps, each on a fresh random batch with fresh noise;
+4. one generator step against the unrolled D, with the non-saturating loss (no backpropagation through the
+   unrolled steps: the paper's simplification of Metz et al.'s unrolled GAN);
+5. restore D to what was saved, so the unrolled steps only shaped G's update.
+`unroll_steps = 0` is a plain conditional GAN.
+
+`unroll_style="official"` reproduces the authors' released code instead, which differs in two ways: every
+unrolled step reuses the first batch and its fake samples, and the optimizer state is not restored (Adam's
+moments keep the unrolled steps' updates).
+
+Losses are per-frame binary cross-entropy on the discriminator's logits, padded frames masked out. Every
+optimizer step goes through `self.optimizers()`, so Lightning's `global_step` advances by
+`steps_per_iteration = unroll_steps + 2` per iteration (`iteration` converts back).
+"""
+
+from __future__ import annotations
+
+import copy
+
+import torch
+import torch.nn.functional as F
+
+from gesture_lit.data.datamodule import split_batch
+from gesture_lit.models.base import GestureModule
+from gesture_lit.models.networks import Discriminator, Generator, length_mask, masked_mean
+from gesture_lit.noise import make_noise
+
+UNROLL_STYLES = ("paper", "official")
+
+
+class GanModule(GestureModule):
+    """Conditional GAN on (speech, pose) sequences.
+
+    Args:
+        speech_dim, pose_dim: input and output sizes per frame (set from the data by the training script).
+        noise_dim: size of the noise vector z (10 in the paper).
+        embed_dim, hidden_size, num_layers: network sizes (64, 128, 2 in the paper), used by both G and D.
+        lr_generator, lr_discriminator: Adam learning rates (1e-4 both in the paper).
+        betas: Adam (beta1, beta2).
+        unroll_steps: extra discriminator steps per iteration whose result is discarded after G's step.
+        unroll_style: "paper" (fresh batch and noise per unrolled step, optimizer state restored) or
+            "official" (the authors' code: one batch and its fakes reused, optimizer state kept).
+        gradient_clip: max gradient norm for both networks; None disables clipping.
+        train_noise: noise kind during training ("repeat": one z per sequence, as in the paper).
+        eval_noise: noise kind for validation and generation ("variating" is Algorithm 2, the Proposed rows).
+        chunk_frames, p_repeat: Algorithm 2's chunk length F and repeat probability.
+        figure_every, validation_seed: see `GestureModule`.
+    """
+
+    def __init__(
+        self,
+        speech_dim: int = 6,
+        pose_dim: int = 33,
+        noise_dim: int = 10,
+        embed_dim: int = 64,
+        hidden_size: int = 128,
+        num_layers: int = 2,
+        lr_generator: float = 1e-4,
+        lr_discriminator: float = 1e-4,
+        betas: tuple[float, float] = (0.9, 0.999),
+        unroll_steps: int = 0,
+        unroll_style: str = "paper",
+        gradient_clip: float | None = None,
+        train_noise: str = "repeat",
+        eval_noise: str = "repeat",
+        chunk_frames: int = 40,
+        p_repeat: float = 0.5,
+        figure_every: int = 1,
+        validation_seed: int = 1234,
+    ):
+        super().__init__(figure_every=figure_every, validation_seed=validation_seed)
+        if unroll_style not in UNROLL_STYLES:
+            raise ValueError(f"model.unroll_style must be one of {UNROLL_STYLES}, got {unroll_style!r}")
+        if unroll_steps < 0:
+            raise ValueError(f"model.unroll_steps must be >= 0, got {unroll_steps}")
+        self.save_hyperparameters()
+        self.automatic_optimization = False
+        self.generator = Generator(speech_dim, noise_dim, pose_dim, embed_dim, hidden_size, num_layers)
+        self.discriminator = Discriminator(pose_dim, speech_dim, embed_dim, hidden_size, num_layers)
+        self.steps_per_iteration = unroll_steps + 2
+        self.batches_per_iteration = unroll_steps + 1 if unroll_style == "paper" else 1
+
+    def configure_optimizers(self):
+        hp = self.hparams
+        betas = tuple(hp.betas)
+        opt_g = torch.optim.Adam(self.generator.parameters(), lr=hp.lr_generator, betas=betas)
+        opt_d = torch.optim.Adam(self.discriminator.parameters(), lr=hp.lr_discriminator, betas=betas)
+        return [opt_g, opt_d]
+
+    # -- generation -------------------------------------------------------------------------------------
+    def noise_for(self, batch: dict, generator: torch.Generator | None = None, kind: str | None = None):
+        hp = self.hparams
+        return make_noise(
+            kind or hp.eval_noise, batch["lengths"], hp.noise_dim, hp.chunk_frames, hp.p_repeat,
+            generator=generator, max_len=batch["speech"].shape[1],
+        )
+
+    def generate(self, batch: dict, noise: torch.Tensor | None = None) -> torch.Tensor:
+        """Scaled poses (B, T, pose_dim) for the batch's speech; noise of `eval_noise` kind drawn if None."""
+        if noise is None:
+            noise = self.noise_for(batch)
+        return self.generator(batch["speech"], noise.to(self.device), batch["lengths"])
+
+    # -- Algorithm 1 ------------------------------------------------------------------------------------
+    def _fake(self, batch: dict) -> torch.Tensor:
+        noise = self.noise_for(batch, kind=self.hparams.train_noise).to(self.device)
+        return self.generator(batch["speech"], noise, batch["lengths"])
+
+    def _discriminator_step(self, batch: dict, opt_d, fake: torch.Tensor | None = None) -> dict:
+        """One D update; returns its losses, D(x) and D(G(z)) before it, and the fakes it used."""
+        if fake is None:
+            with torch.no_grad():
+                fake = self._fake(batch)
+        mask = length_mask(batch["lengths"], batch["motion"].shape[1])
+        real_logits = self.discriminator(batch["motion"], batch["speech"], batch["lengths"])
+        fake_logits = self.discriminator(fake, batch["speech"], batch["lengths"])
+        loss_real = masked_mean(F.binary_cross_entropy_with_logits(
+            real_logits, torch.ones_like(real_logits), reduction="none"), mask)
+        loss_fake = masked_mean(F.binary_cross_entropy_with_logits(
+            fake_logits, torch.zeros_like(fake_logits), reduction="none"), mask)
+        opt_d.zero_grad()
+        self.manual_backward(loss_real + loss_fake)
+        grad_norm = self.grad_norm(self.discriminator.parameters())
+        self._clip(opt_d)
+        opt_d.step()
+        return {
+            "d_loss_real": loss_real.detach(),
+            "d_loss_fake": loss_fake.detach(),
+            "d_real": masked_mean(torch.sigmoid(real_logits.detach()), mask),
+            "d_fake": masked_mean(torch.sigmoid(fake_logits.detach()), mask),
+            "grad_norm_d": grad_norm,
+            "fake": fake,
+            "mask": mask,
+        }
+
+    def _generator_step(self, batch: dict, opt_g) -> dict:
+        mask = length_mask(batch["lengths"], batch["motion"].shape[1])
+        fake_logits = self.discriminator(self._fake(batch), batch["speech"], batch["lengths"])
+        loss = masked_mean(F.binary_cross_entropy_with_logits(
+            fake_logits, torch.ones_like(fake_logits), reduction="none"), mask)
+        opt_g.zero_grad()
+        self.manual_backward(loss)
+        grad_norm = self.grad_norm(self.generator.parameters())
+        self._clip(opt_g)
+        opt_g.step()
+        return {"g_loss": loss.detach(), "grad_norm_g": grad_norm}
+
+    def _clip(self, optimizer) -> None:
+        if self.hparams.gradient_clip:
+            self.clip_gradients(optimizer, gradient_clip_val=self.hparams.gradient_clip,
+                                gradient_clip_algorithm="norm")
+
+    def training_step(self, batch: dict, batch_idx: int) -> None:
+        opt_g, opt_d = self.optimizers()
+        batches = split_batch(batch, self.batches_per_iteration)
+        first = batches[0]
+        stats = self._discriminator_step(first, opt_d)
+        with torch.no_grad():
+            after_real = self.discriminator(first["motion"], first["speech"], first["lengths"])
+            after_fake = self.discriminator(stats["fake"], first["speech"], first["lengths"])
+
+        unroll_steps = self.hparams.unroll_steps
+        if unroll_steps:
+            paper_style = self.hparams.unroll_style == "paper"
+            saved_parameters = copy.deepcopy(self.discriminator.state_dict())
+            saved_optimizer = copy.deepcopy(opt_d.optimizer.state_dict()) if paper_style else None
+            for step in range(1, unroll_steps + 1):
+                if paper_style:
+                    self._discriminator_step(batches[step], opt_d)
+                else:
+                    self._discriminator_step(first, opt_d, fake=stats["fake"])
+        g_stats = self._generator_step(first, opt_g)
+        if unroll_steps:
+            self.discriminator.load_state_dict(saved_parameters)
+            if saved_optimizer is not None:
+                opt_d.optimizer.load_state_dict(saved_optimizer)
+
+        mask = stats["mask"]
+        logged = {
+            "train/d_loss_real": stats["d_loss_real"],
+            "train/d_loss_fake": stats["d_loss_fake"],
+            "train/g_loss": g_stats["g_loss"],
+            "train/d_real": stats["d_real"],
+            "train/d_fake": stats["d_fake"],
+            "train/d_real_after": masked_mean(torch.sigmoid(after_real), mask),
+            "train/d_fake_after": masked_mean(torch.sigmoid(after_fake), mask),
+            "train/grad_norm_d": stats["grad_norm_d"],
+            "train/grad_norm_g": g_stats["grad_norm_g"],
+        }
+        self.log_dict(logged, on_step=True, on_epoch=True, batch_size=len(first["lengths"]))

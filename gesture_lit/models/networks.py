@@ -1,0 +1,198 @@
+"""Generator and discriminator of the conditional GAN (Wu et al., Electronics 2021).
+
+Both networks work frame by frame on variable-length batches at 20 fps:
+
+    Generator:      speech (B, T, 6) + noise z  ->  upper-body pose (B, T, 33)
+    Discriminator:  pose (B, T, 33) + speech (B, T, 6)  ->  one real/fake logit per frame (B, T)
+
+Each input stream goes through its own linear layer + leaky ReLU to `embed_dim`, the embeddings are
+concatenated and read by a bidirectional LSTM. Padded batches are packed before the LSTM, so the backward
+direction of a short sequence starts at its own last real frame and never reads padding: a sequence gives
+the same output alone as inside a padded batch. Outputs at padded frames are zeroed.
+
+Pure torch modules; training logic (losses, unrolling) lives elsewhere.
+"""
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
+
+LEAKY_SLOPE = 0.01
+
+
+def length_mask(lengths: torch.Tensor, max_len: int) -> torch.Tensor:
+    """(B,) frame counts -> (B, max_len) bool mask, True on real frames, False on padding."""
+    if lengths.dim() != 1:
+        raise ValueError(f"networks.py: lengths must have shape (B,), got {tuple(lengths.shape)}")
+    frames = torch.arange(max_len, device=lengths.device)
+    return frames.unsqueeze(0) < lengths.unsqueeze(1)
+
+
+def masked_mean(values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """Mean of `values` (B, T, ...) over the real frames given by `mask` (B, T) and all trailing dims.
+
+    Padded entries are excluded even if they hold NaN or inf. Returns a 0-dim tensor; an all-False mask
+    gives 0 rather than NaN (the denominator is clamped to 1).
+    """
+    if mask.shape != values.shape[:2]:
+        raise ValueError(
+            f"networks.py: mask shape {tuple(mask.shape)} does not match the first two dims of values "
+            f"{tuple(values.shape)}"
+        )
+    mask = mask.to(torch.bool).reshape(mask.shape + (1,) * (values.dim() - 2)).expand_as(values)
+    total = torch.where(mask, values, torch.zeros((), dtype=values.dtype, device=values.device)).sum()
+    return total / mask.sum().clamp(min=1).to(values.dtype)
+
+
+def _check_lengths(lengths: torch.Tensor, batch_size: int, max_len: int) -> torch.Tensor:
+    """Validate (B,) integer lengths in [1, max_len]; return them as a CPU int64 tensor for packing."""
+    if lengths.dim() != 1 or lengths.shape[0] != batch_size:
+        raise ValueError(f"networks.py: lengths must have shape ({batch_size},), got {tuple(lengths.shape)}")
+    if lengths.dtype.is_floating_point or lengths.dtype == torch.bool:
+        raise ValueError(f"networks.py: lengths must be an integer tensor, got dtype {lengths.dtype}")
+    lengths_cpu = lengths.detach().to("cpu", torch.int64)
+    if batch_size > 0 and (lengths_cpu.min() < 1 or lengths_cpu.max() > max_len):
+        raise ValueError(
+            f"networks.py: every length must be in [1, {max_len}] (the padded T), got {lengths_cpu.tolist()}"
+        )
+    return lengths_cpu
+
+
+def _check_frames(name: str, x: torch.Tensor, feature_dim: int) -> None:
+    if x.dim() != 3 or x.shape[-1] != feature_dim:
+        raise ValueError(f"networks.py: {name} must have shape (B, T, {feature_dim}), got {tuple(x.shape)}")
+
+
+class _PackedBiLSTM(nn.Module):
+    """Bidirectional LSTM over a padded (B, T, in) batch, run packed so padding never enters it."""
+
+    def __init__(self, input_size: int, hidden_size: int, num_layers: int, dropout: float):
+        super().__init__()
+        self.lstm = nn.LSTM(
+            input_size,
+            hidden_size,
+            num_layers=num_layers,
+            batch_first=True,
+            bidirectional=True,
+            # nn.LSTM applies dropout between layers only and warns when there is a single layer.
+            dropout=dropout if num_layers > 1 else 0.0,
+        )
+
+    def forward(self, x: torch.Tensor, lengths_cpu: torch.Tensor) -> torch.Tensor:
+        """(B, T, in), CPU lengths (B,) -> (B, T, 2 * hidden_size); padded frames come out as zeros."""
+        packed = pack_padded_sequence(x, lengths_cpu, batch_first=True, enforce_sorted=False)
+        out, _ = self.lstm(packed)
+        out, _ = pad_packed_sequence(out, batch_first=True, total_length=x.shape[1])
+        return out
+
+
+class Generator(nn.Module):
+    """Speech + noise -> pose sequence.
+
+    speech (B, T, speech_dim) and noise z each -> Linear -> leaky ReLU (embed_dim); concatenated
+    (2 * embed_dim) -> bidirectional LSTM (hidden_size, num_layers) -> leaky ReLU -> per-frame Linear
+    -> pose (B, T, pose_dim).
+    """
+
+    def __init__(
+        self,
+        speech_dim: int = 6,
+        noise_dim: int = 10,
+        pose_dim: int = 33,
+        embed_dim: int = 64,
+        hidden_size: int = 128,
+        num_layers: int = 2,
+        dropout: float = 0.0,
+    ):
+        super().__init__()
+        self.speech_dim = speech_dim
+        self.noise_dim = noise_dim
+        self.pose_dim = pose_dim
+        self.speech_embed = nn.Linear(speech_dim, embed_dim)
+        self.noise_embed = nn.Linear(noise_dim, embed_dim)
+        self.bilstm = _PackedBiLSTM(2 * embed_dim, hidden_size, num_layers, dropout)
+        self.to_pose = nn.Linear(2 * hidden_size, pose_dim)
+
+    def forward(self, speech: torch.Tensor, noise: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+        """Generate poses.
+
+        Args:
+            speech: (B, T, speech_dim) prosodic features, padded past each sequence's length.
+            noise: (B, noise_dim), one z per sequence repeated over all frames, or (B, T, noise_dim), a
+                per-frame noise sequence (e.g. the chunked "variating" noise of Algorithm 2).
+            lengths: (B,) integer number of real frames of each sequence, 1 <= length <= T.
+        Returns:
+            (B, T, pose_dim) poses, zero at padded frames.
+        """
+        _check_frames("speech", speech, self.speech_dim)
+        batch_size, max_len, _ = speech.shape
+        lengths_cpu = _check_lengths(lengths, batch_size, max_len)
+
+        if noise.dim() == 2 and noise.shape == (batch_size, self.noise_dim):
+            z = F.leaky_relu(self.noise_embed(noise), LEAKY_SLOPE)
+            z = z.unsqueeze(1).expand(batch_size, max_len, z.shape[-1])
+        elif noise.dim() == 3 and noise.shape == (batch_size, max_len, self.noise_dim):
+            z = F.leaky_relu(self.noise_embed(noise), LEAKY_SLOPE)
+        else:
+            raise ValueError(
+                f"networks.py: noise must have shape ({batch_size}, {self.noise_dim}) or "
+                f"({batch_size}, {max_len}, {self.noise_dim}), got {tuple(noise.shape)}"
+            )
+        s = F.leaky_relu(self.speech_embed(speech), LEAKY_SLOPE)
+
+        h = self.bilstm(torch.cat([s, z], dim=-1), lengths_cpu)
+        pose = self.to_pose(F.leaky_relu(h, LEAKY_SLOPE))
+        mask = length_mask(lengths_cpu.to(pose.device), max_len)
+        return pose * mask.unsqueeze(-1).to(pose.dtype)
+
+
+class Discriminator(nn.Module):
+    """(pose, speech) -> per-frame real/fake logit.
+
+    pose (B, T, pose_dim) and speech (B, T, speech_dim) each -> Linear -> leaky ReLU (embed_dim); concatenated
+    -> bidirectional LSTM (hidden_size, num_layers) -> per-frame Linear -> logits (B, T).
+    """
+
+    def __init__(
+        self,
+        pose_dim: int = 33,
+        speech_dim: int = 6,
+        embed_dim: int = 64,
+        hidden_size: int = 128,
+        num_layers: int = 2,
+        dropout: float = 0.0,
+    ):
+        super().__init__()
+        self.pose_dim = pose_dim
+        self.speech_dim = speech_dim
+        self.pose_embed = nn.Linear(pose_dim, embed_dim)
+        self.speech_embed = nn.Linear(speech_dim, embed_dim)
+        self.bilstm = _PackedBiLSTM(2 * embed_dim, hidden_size, num_layers, dropout)
+        self.to_logit = nn.Linear(2 * hidden_size, 1)
+
+    def forward(self, pose: torch.Tensor, speech: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+        """Score poses given speech.
+
+        Args:
+            pose: (B, T, pose_dim) real or generated poses.
+            speech: (B, T, speech_dim) the conditioning speech features.
+            lengths: (B,) integer number of real frames of each sequence, 1 <= length <= T.
+        Returns:
+            (B, T) unnormalised logits (real = high), zero at padded frames.
+        """
+        _check_frames("pose", pose, self.pose_dim)
+        _check_frames("speech", speech, self.speech_dim)
+        if pose.shape[:2] != speech.shape[:2]:
+            raise ValueError(
+                f"networks.py: pose {tuple(pose.shape)} and speech {tuple(speech.shape)} differ in (B, T)"
+            )
+        batch_size, max_len, _ = pose.shape
+        lengths_cpu = _check_lengths(lengths, batch_size, max_len)
+
+        p = F.leaky_relu(self.pose_embed(pose), LEAKY_SLOPE)
+        s = F.leaky_relu(self.speech_embed(speech), LEAKY_SLOPE)
+        h = self.bilstm(torch.cat([p, s], dim=-1), lengths_cpu)
+        logits = self.to_logit(h).squeeze(-1)
+        mask = length_mask(lengths_cpu.to(logits.device), max_len)
+        return logits * mask.to(logits.dtype)

@@ -1,0 +1,174 @@
+"""What `train.py` does with a composed config: build, seed, fit, evaluate, write `metrics.json`.
+
+Objects are built from the config with `hydra.utils.instantiate` here, at the edge; library code below
+takes plain arguments. Iteration budgets in the config (`trainer.max_steps`) are Algorithm-1 iterations and
+are converted to optimizer steps for Lightning.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import lightning as L
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from gesture_lit.eval.evaluate import evaluate_model, ground_truth_kde
+
+log = logging.getLogger(__name__)
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+    """Write JSON through a temporary file in the same folder and a rename: never a truncated file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(data, f, indent=2, sort_keys=True)
+            f.write("\n")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def build_datamodule(cfg: DictConfig):
+    datamodule = instantiate(cfg.data, _recursive_=True)
+    datamodule.prepare_data()
+    datamodule.setup()
+    return datamodule
+
+
+def build_model(cfg: DictConfig, datamodule):
+    """The model of `cfg.model`, sized from the data (speech feature and pose dimensions)."""
+    speech_key = cfg.model.get("speech_feature", "speech")
+    dims = {"speech": datamodule.speech_dim, "mfcc": datamodule.settings.n_mfcc}
+    return instantiate(cfg.model, speech_dim=dims[speech_key], pose_dim=datamodule.pose_dim)
+
+
+def build_trainer(cfg: DictConfig, model, output_dir: Path) -> L.Trainer:
+    callbacks = [instantiate(c) for c in (cfg.get("callbacks") or {}).values() if c is not None]
+    loggers = [instantiate(c) for c in (cfg.get("logger") or {}).values() if c is not None]
+    iterations = int(cfg.trainer.max_steps)
+    if iterations < 1:
+        raise ValueError(f"trainer.max_steps must be >= 1 iteration, got {iterations}")
+    return instantiate(
+        cfg.trainer,
+        max_steps=iterations * model.steps_per_iteration,
+        val_check_interval=min(int(cfg.trainer.val_check_interval), iterations),
+        callbacks=callbacks,
+        logger=loggers or False,
+        default_root_dir=str(output_dir),
+    )
+
+
+def diagnose(metrics: dict, train_stats: dict, is_generative: bool, collapse_fraction: float) -> list[str]:
+    """Reasons a GAN run is a failed run rather than a result (empty when it is fine)."""
+    problems = []
+    if not is_generative:
+        return problems
+    test = metrics["test"]
+    if test["noise_spread"] < collapse_fraction * test["real_spread"]:
+        problems.append(
+            f"mode collapse: samples with different noise differ by {test['noise_spread']:.4g} per value, "
+            f"under {collapse_fraction:g} x the real data's spread ({test['real_spread']:.4g}): G ignores z"
+        )
+    d_real, d_fake = train_stats.get("d_real"), train_stats.get("d_fake")
+    if d_real is not None and d_fake is not None and d_real > 0.95 and d_fake < 0.05:
+        problems.append(
+            f"the discriminator wins outright: D(x) = {d_real:.3f}, D(G(z)) = {d_fake:.3f} at the end of training"
+        )
+    return problems
+
+
+def final_train_stats(trainer: L.Trainer) -> dict:
+    """Means over the last epoch of the per-iteration training scalars (D(x), D(G(z)), losses)."""
+    stats = {}
+    for key, value in trainer.callback_metrics.items():
+        if key.startswith("train/") and key.endswith("_epoch"):
+            stats[key[len("train/") : -len("_epoch")]] = float(value)
+    return stats
+
+
+def train(cfg: DictConfig) -> dict:
+    """Fit the configured model, evaluate it on the test split and write `metrics.json`; returns the metrics."""
+    output_dir = Path(cfg.paths.output_dir)
+    output_dir.mkdir(parents=True, exist_ok=True)
+    L.seed_everything(cfg.seed, workers=True)
+    started = time.time()
+
+    datamodule = build_datamodule(cfg)
+    log.info("data: %s", datamodule.summary())
+    model = build_model(cfg, datamodule)
+    datamodule.batches_per_iteration = getattr(model, "batches_per_iteration", 1)
+    trainer = build_trainer(cfg, model, output_dir)
+    trainer.fit(model, datamodule=datamodule, ckpt_path=cfg.get("ckpt_path"))
+    checkpoint_dir = output_dir / "checkpoints"
+    trainer.save_checkpoint(checkpoint_dir / "last.ckpt")
+    fit_seconds = time.time() - started
+
+    metrics = {
+        "status": "ok",
+        "problems": [],
+        "model": cfg.model._target_.rsplit(".", 1)[-1],
+        "seed": int(cfg.seed),
+        "iterations": model.iteration,
+        "fit_seconds": round(fit_seconds, 1),
+        "train": final_train_stats(trainer),
+        "test": evaluate_model(model, datamodule, "test", list(cfg.eval.seeds)),
+        "ground_truth": ground_truth_kde(datamodule, "test"),
+        "checkpoints": sorted(str(p) for p in checkpoint_dir.glob("*.ckpt")),
+    }
+    dev = {k[len("val/"):]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")}
+    metrics["dev_last"] = dev
+    metrics["problems"] = diagnose(metrics, metrics["train"], model.is_generative, cfg.eval.collapse_fraction)
+    if metrics["problems"]:
+        metrics["status"] = "failed"
+    metrics["total_seconds"] = round(time.time() - started, 1)
+    write_json_atomic(output_dir / "metrics.json", metrics)
+
+    for logger in trainer.loggers:
+        flat = OmegaConf.to_container(cfg, resolve=True)
+        hparams = {k: v for k, v in _flatten(flat).items() if not k.startswith(("paths", "hydra"))}
+        logger.log_hyperparams(hparams, {"hparam/test_kde": metrics["test"]["kde_mean"],
+                                         "hparam/noise_spread": metrics["test"]["noise_spread"]})
+    _report(metrics, output_dir)
+    return metrics
+
+
+def _flatten(tree: dict, prefix: str = "") -> dict:
+    flat = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            flat.update(_flatten(value, name + "."))
+        else:
+            flat[name] = value if isinstance(value, (int, float, str, bool)) else str(value)
+    return flat
+
+
+def _report(metrics: dict, output_dir: Path) -> None:
+    test = metrics["test"]
+    lines = [
+        f"run folder: {output_dir}",
+        f"  metrics:      {output_dir / 'metrics.json'}",
+        f"  checkpoints:  {output_dir / 'checkpoints'}",
+        f"  tensorboard:  tensorboard --logdir {output_dir}",
+        f"test KDE log-likelihood {test['kde_mean']:.2f} +- {test['kde_se']:.2f} "
+        f"(ground truth {metrics['ground_truth']['kde_mean']:.2f}); noise spread {test['noise_spread']:.3g} "
+        f"(real spread {test['real_spread']:.3g})",
+    ]
+    train = metrics["train"]
+    if "d_real" in train:
+        lines.append(f"end of training: D(x) = {train['d_real']:.3f}, D(G(z)) = {train['d_fake']:.3f}")
+    if metrics["problems"]:
+        lines += ["FAILED RUN:"] + [f"  - {p}" for p in metrics["problems"]]
+    for line in lines:
+        log.info(line)
