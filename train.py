@@ -7,6 +7,7 @@ Examples:
     python train.py data=takeuchi data.corpus.root=/data/takeuchi experiment=paper
 """
 
+import logging
 import os
 from pathlib import Path
 
@@ -20,6 +21,10 @@ os.environ.setdefault("GESTURE_LIT_ROOT", str(Path(__file__).resolve().parent))
 def main(cfg: DictConfig) -> float:
     from gesture_lit.training import train
 
+    # Lightning installs its own console handlers; let its records go through Hydra's (console + run log)
+    # once instead of twice.
+    for name in ("lightning", "lightning.pytorch", "lightning.fabric"):
+        logging.getLogger(name).handlers.clear()
     metrics = train(cfg)
     return metrics["test"]["kde_mean"]
 

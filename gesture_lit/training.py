@@ -53,8 +53,20 @@ def build_model(cfg: DictConfig, datamodule):
     return instantiate(cfg.model, speech_dim=dims[speech_key], pose_dim=datamodule.pose_dim)
 
 
+class ConfigInCheckpoint(L.Callback):
+    """Stores the run's full resolved config in every checkpoint (key "config"), beside the scalers that
+    the data module's `state_dict` contributes, so a checkpoint alone can rebuild its model and features."""
+
+    def __init__(self, config: dict):
+        self.config = config
+
+    def on_save_checkpoint(self, trainer, pl_module, checkpoint: dict) -> None:
+        checkpoint["config"] = self.config
+
+
 def build_trainer(cfg: DictConfig, model, output_dir: Path) -> L.Trainer:
     callbacks = [instantiate(c) for c in (cfg.get("callbacks") or {}).values() if c is not None]
+    callbacks.append(ConfigInCheckpoint(OmegaConf.to_container(cfg, resolve=True)))
     loggers = [instantiate(c) for c in (cfg.get("logger") or {}).values() if c is not None]
     iterations = int(cfg.trainer.max_steps)
     if iterations < 1:
@@ -126,7 +138,7 @@ def train(cfg: DictConfig) -> dict:
         "ground_truth": ground_truth_kde(datamodule, "test"),
         "checkpoints": sorted(str(p) for p in checkpoint_dir.glob("*.ckpt")),
     }
-    dev = {k[len("val/"):]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")}
+    dev = {k[len("val/") :]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")}
     metrics["dev_last"] = dev
     metrics["problems"] = diagnose(metrics, metrics["train"], model.is_generative, cfg.eval.collapse_fraction)
     if metrics["problems"]:
@@ -137,8 +149,13 @@ def train(cfg: DictConfig) -> dict:
     for logger in trainer.loggers:
         flat = OmegaConf.to_container(cfg, resolve=True)
         hparams = {k: v for k, v in _flatten(flat).items() if not k.startswith(("paths", "hydra"))}
-        logger.log_hyperparams(hparams, {"hparam/test_kde": metrics["test"]["kde_mean"],
-                                         "hparam/noise_spread": metrics["test"]["noise_spread"]})
+        logger.log_hyperparams(
+            hparams,
+            {
+                "hparam/test_kde": metrics["test"]["kde_mean"],
+                "hparam/noise_spread": metrics["test"]["noise_spread"],
+            },
+        )
     _report(metrics, output_dir)
     return metrics
 

@@ -14,3 +14,20 @@ def real_data_dir() -> Path:
     if not REAL_DATA.is_dir():
         pytest.skip(f"real test recordings not found at {REAL_DATA} (only developers and CI have them)")
     return REAL_DATA
+
+
+@pytest.fixture(scope="session")
+def shared_cache(tmp_path_factory) -> Path:
+    """One cache folder (synthetic corpora + features) for the whole test session."""
+    return tmp_path_factory.mktemp("cache")
+
+
+def compose_config(overrides: list[str], output_dir: Path, cache_dir: Path):
+    """The training config as `python train.py <overrides>` would compose it, with its folders redirected."""
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(str(REPO_ROOT / "conf"), version_base="1.3"):
+        return compose(
+            "train",
+            overrides=[*overrides, f"paths.output_dir={output_dir}", f"paths.cache_dir={cache_dir}"],
+        )

@@ -79,7 +79,9 @@ class TakeuchiCorpus:
         speech = _ids_in(root / "speech", r"audio(\d+)\.wav")
         motion = _ids_in(root / "motion", r"gesture(\d+)\.bvh")
         skipped = [f"id {i}: {root / 'speech' / f'audio{i}.wav'} has no motion file" for i in speech - motion]
-        skipped += [f"id {i}: {root / 'motion' / f'gesture{i}.bvh'} has no speech file" for i in motion - speech]
+        skipped += [
+            f"id {i}: {root / 'motion' / f'gesture{i}.bvh'} has no speech file" for i in motion - speech
+        ]
         paired = speech & motion
         outside = sorted(i for i in paired if i not in TRAIN_IDS and i not in TEST_IDS and i not in DEV_IDS)
         skipped += [f"id {i}: outside the train/dev/test id ranges" for i in outside]
@@ -123,7 +125,9 @@ class FolderCorpus:
         seed: int = 0,
     ):
         if not (0 <= dev_ratio < 1 and 0 <= test_ratio < 1 and dev_ratio + test_ratio < 1):
-            raise ValueError(f"dev_ratio ({dev_ratio}) and test_ratio ({test_ratio}) must be in [0, 1), sum < 1")
+            raise ValueError(
+                f"dev_ratio ({dev_ratio}) and test_ratio ({test_ratio}) must be in [0, 1), sum < 1"
+            )
         self.root = Path(root).expanduser()
         self.lists = {"train": train_list, "dev": dev_list, "test": test_list}
         self.ratios = {"dev": dev_ratio, "test": test_ratio}

@@ -49,8 +49,7 @@ class MinMaxScaler:
         if self.data_min is None:
             raise RuntimeError("MinMaxScaler used before fit")
         span = self.data_max - self.data_min
-        span = np.where(span > 1e-12, span, 1.0)
-        return self.data_min + span / 2, span / 2
+        return (self.data_min + self.data_max) / 2, np.where(span > 1e-12, span / 2, 1.0)
 
     def transform(self, x):
         """x: (..., D) numpy array or torch tensor; returns the same type."""
@@ -170,7 +169,7 @@ def chunk_sequences(
     chunks, chunk_names = [], []
     for item, name in zip(items, names):
         length = len(item["motion"])
-        starts = range(0, max(length - chunk_frames // 2, 1), chunk_frames)
+        starts = range(0, max(length - chunk_frames // 2 + 1, 1), chunk_frames)
         for start in starts:
             chunks.append({k: item[k][start : start + chunk_frames] for k in ARRAY_KEYS})
             chunk_names.append(f"{name}@{start}")

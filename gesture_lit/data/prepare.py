@@ -74,7 +74,9 @@ def extract_utterance(utterance: Utterance, settings: FeatureSettings) -> dict[s
     speech = np.concatenate([prosody[:n_speech], mfcc[:n_speech]], axis=1)
 
     bvh = load_bvh(utterance.bvh)
-    positions = bvh.positions(translation_channels=settings.translation_channels)[:, bvh.index(settings.joints)]
+    positions = bvh.positions(translation_channels=settings.translation_channels)[
+        :, bvh.index(settings.joints)
+    ]
     positions = resample(positions, bvh.fps, settings.fps, method=settings.resample_method)
     motion = positions.reshape(len(positions), -1)
 

@@ -59,7 +59,8 @@ def evaluate_model(model, datamodule, split: str = "test", seeds: Sequence[int] 
     real_frames = np.concatenate(real)
     samples = {seed: generate_split(model, loader, seed, unscale) for seed in seeds}
     scores = [
-        kde_log_likelihood(np.concatenate(samples[seed]), real_frames, n_sequences=len(real)) for seed in seeds
+        kde_log_likelihood(np.concatenate(samples[seed]), real_frames, n_sequences=len(real))
+        for seed in seeds
     ]
     kde = average_scores(scores)
     first = np.concatenate(samples[seeds[0]])

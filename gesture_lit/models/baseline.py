@@ -304,7 +304,9 @@ class BaselineModule(GestureModule):
         else:
             self.motion_encoder.eval()
             self.speech_encoder.train()
-            windows = speech_windows(speech, lengths, self.speech_encoder.context, self.speech_encoder.silence)
+            windows = speech_windows(
+                speech, lengths, self.speech_encoder.context, self.speech_encoder.silence
+            )
             windows, poses = windows[mask], motion[mask]
             limit = self.hparams.max_train_frames
             if limit is not None and len(poses) > limit:

@@ -96,8 +96,13 @@ class GanModule(GestureModule):
     def noise_for(self, batch: dict, generator: torch.Generator | None = None, kind: str | None = None):
         hp = self.hparams
         return make_noise(
-            kind or hp.eval_noise, batch["lengths"], hp.noise_dim, hp.chunk_frames, hp.p_repeat,
-            generator=generator, max_len=batch["speech"].shape[1],
+            kind or hp.eval_noise,
+            batch["lengths"],
+            hp.noise_dim,
+            hp.chunk_frames,
+            hp.p_repeat,
+            generator=generator,
+            max_len=batch["speech"].shape[1],
         )
 
     def generate(self, batch: dict, noise: torch.Tensor | None = None) -> torch.Tensor:
@@ -117,12 +122,21 @@ class GanModule(GestureModule):
             with torch.no_grad():
                 fake = self._fake(batch)
         mask = length_mask(batch["lengths"], batch["motion"].shape[1])
-        real_logits = self.discriminator(batch["motion"], batch["speech"], batch["lengths"])
-        fake_logits = self.discriminator(fake, batch["speech"], batch["lengths"])
-        loss_real = masked_mean(F.binary_cross_entropy_with_logits(
-            real_logits, torch.ones_like(real_logits), reduction="none"), mask)
-        loss_fake = masked_mean(F.binary_cross_entropy_with_logits(
-            fake_logits, torch.zeros_like(fake_logits), reduction="none"), mask)
+        # real and fake through D as one batch of 2B sequences: one LSTM pass instead of two
+        logits = self.discriminator(
+            torch.cat([batch["motion"], fake]),
+            batch["speech"].repeat(2, 1, 1),
+            batch["lengths"].repeat(2),
+        )
+        real_logits, fake_logits = logits.chunk(2)
+        loss_real = masked_mean(
+            F.binary_cross_entropy_with_logits(real_logits, torch.ones_like(real_logits), reduction="none"),
+            mask,
+        )
+        loss_fake = masked_mean(
+            F.binary_cross_entropy_with_logits(fake_logits, torch.zeros_like(fake_logits), reduction="none"),
+            mask,
+        )
         opt_d.zero_grad()
         self.manual_backward(loss_real + loss_fake)
         grad_norm = self.grad_norm(self.discriminator.parameters())
@@ -141,8 +155,10 @@ class GanModule(GestureModule):
     def _generator_step(self, batch: dict, opt_g) -> dict:
         mask = length_mask(batch["lengths"], batch["motion"].shape[1])
         fake_logits = self.discriminator(self._fake(batch), batch["speech"], batch["lengths"])
-        loss = masked_mean(F.binary_cross_entropy_with_logits(
-            fake_logits, torch.ones_like(fake_logits), reduction="none"), mask)
+        loss = masked_mean(
+            F.binary_cross_entropy_with_logits(fake_logits, torch.ones_like(fake_logits), reduction="none"),
+            mask,
+        )
         opt_g.zero_grad()
         self.manual_backward(loss)
         grad_norm = self.grad_norm(self.generator.parameters())
@@ -152,8 +168,9 @@ class GanModule(GestureModule):
 
     def _clip(self, optimizer) -> None:
         if self.hparams.gradient_clip:
-            self.clip_gradients(optimizer, gradient_clip_val=self.hparams.gradient_clip,
-                                gradient_clip_algorithm="norm")
+            self.clip_gradients(
+                optimizer, gradient_clip_val=self.hparams.gradient_clip, gradient_clip_algorithm="norm"
+            )
 
     def training_step(self, batch: dict, batch_idx: int) -> None:
         opt_g, opt_d = self.optimizers()

@@ -1,0 +1,158 @@
+"""Time one Algorithm-1 iteration: GanModule (batched, packed sequences) against a plain per-sequence loop.
+
+The plain loop is the same math written the way the official code does it: each of the 32 sequences of a
+batch goes through the networks on its own (batch size 1, no padding), the per-frame losses are summed over
+sequences and divided by the batch's frame count, then the optimizer steps. Both use the paper's sizes
+(embed 64, hidden 128, 2 layers, noise 10), batch 32, k_unroll 10, sequences of 200 to 600 frames.
+
+    python benchmarks/bench_train.py [--iterations 3] [--plain-iterations 1] [--threads N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import time
+
+import lightning as L
+import torch
+import torch.nn.functional as F
+
+from gesture_lit.models.gan import GanModule
+from gesture_lit.models.networks import Discriminator, Generator
+
+BATCH, UNROLL, SPEECH, POSE, NOISE = 32, 10, 6, 33, 10
+
+
+def random_sequences(n: int, seed: int) -> list[dict]:
+    g = torch.Generator().manual_seed(seed)
+    lengths = torch.randint(200, 601, (n,), generator=g)
+    return [
+        {
+            "speech": torch.rand(t, SPEECH, generator=g) * 2 - 1,
+            "motion": torch.rand(t, POSE, generator=g) * 2 - 1,
+        }
+        for t in lengths.tolist()
+    ]
+
+
+def as_batch(sequences: list[dict]) -> dict:
+    pad = torch.nn.utils.rnn.pad_sequence
+    return {
+        "speech": pad([s["speech"] for s in sequences], batch_first=True),
+        "mfcc": pad([s["speech"] for s in sequences], batch_first=True),
+        "motion": pad([s["motion"] for s in sequences], batch_first=True),
+        "lengths": torch.tensor([len(s["motion"]) for s in sequences]),
+        "names": [str(i) for i in range(len(sequences))],
+    }
+
+
+class IterationTimer(L.Callback):
+    def __init__(self):
+        self.times: list[float] = []
+
+    def on_train_batch_start(self, trainer, module, batch, batch_idx):
+        self.start = time.perf_counter()
+
+    def on_train_batch_end(self, trainer, module, outputs, batch, batch_idx):
+        self.times.append(time.perf_counter() - self.start)
+
+
+def time_module(iterations: int) -> float:
+    torch.manual_seed(0)
+    model = GanModule(speech_dim=SPEECH, pose_dim=POSE, noise_dim=NOISE, unroll_steps=UNROLL)
+    batches = [
+        as_batch(random_sequences(BATCH * model.batches_per_iteration, seed=i)) for i in range(iterations)
+    ]
+    timer = IterationTimer()
+    trainer = L.Trainer(
+        max_steps=iterations * model.steps_per_iteration,
+        accelerator="cpu",
+        logger=False,
+        enable_checkpointing=False,
+        enable_progress_bar=False,
+        enable_model_summary=False,
+        limit_val_batches=0,
+        callbacks=[timer],
+    )
+    trainer.fit(model, train_dataloaders=torch.utils.data.DataLoader(batches, batch_size=None))
+    return min(timer.times)
+
+
+def plain_iteration(generator, discriminator, opt_g, opt_d, batches: list[list[dict]]) -> None:
+    """Algorithm 1, one sequence at a time."""
+
+    def d_step(sequences):
+        frames = sum(len(s["motion"]) for s in sequences)
+        opt_d.zero_grad()
+        for s in sequences:
+            speech, motion = s["speech"][None], s["motion"][None]
+            lengths = torch.tensor([motion.shape[1]])
+            with torch.no_grad():
+                fake = generator(speech, torch.randn(1, NOISE), lengths)
+            real_logits = discriminator(motion, speech, lengths)
+            fake_logits = discriminator(fake, speech, lengths)
+            loss = F.binary_cross_entropy_with_logits(
+                real_logits, torch.ones_like(real_logits), reduction="sum"
+            )
+            loss = loss + F.binary_cross_entropy_with_logits(
+                fake_logits, torch.zeros_like(fake_logits), reduction="sum"
+            )
+            (loss / frames).backward()
+        opt_d.step()
+
+    d_step(batches[0])
+    saved = copy.deepcopy(discriminator.state_dict())
+    saved_optimizer = copy.deepcopy(opt_d.state_dict())
+    for sequences in batches[1:]:
+        d_step(sequences)
+    frames = sum(len(s["motion"]) for s in batches[0])
+    opt_g.zero_grad()
+    for s in batches[0]:
+        speech, lengths = s["speech"][None], torch.tensor([len(s["speech"])])
+        logits = discriminator(generator(speech, torch.randn(1, NOISE), lengths), speech, lengths)
+        (
+            F.binary_cross_entropy_with_logits(logits, torch.ones_like(logits), reduction="sum") / frames
+        ).backward()
+    opt_g.step()
+    discriminator.load_state_dict(saved)
+    opt_d.load_state_dict(saved_optimizer)
+
+
+def time_plain(iterations: int) -> float:
+    torch.manual_seed(0)
+    generator, discriminator = Generator(SPEECH, NOISE, POSE), Discriminator(POSE, SPEECH)
+    opt_g = torch.optim.Adam(generator.parameters(), lr=1e-4)
+    opt_d = torch.optim.Adam(discriminator.parameters(), lr=1e-4)
+    times = []
+    for i in range(iterations):
+        batches = [random_sequences(BATCH, seed=100 * i + j) for j in range(UNROLL + 1)]
+        start = time.perf_counter()
+        plain_iteration(generator, discriminator, opt_g, opt_d, batches)
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--iterations", type=int, default=3, help="timed GanModule iterations (best is kept)")
+    parser.add_argument("--plain-iterations", type=int, default=1, help="timed plain-loop iterations")
+    parser.add_argument("--threads", type=int, default=None, help="torch intra-op threads")
+    args = parser.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    module_seconds = time_module(args.iterations)
+    plain_seconds = time_plain(args.plain_iterations)
+    print(
+        f"one Algorithm-1 iteration (batch {BATCH}, k_unroll {UNROLL}, paper sizes, 200-600 frames), "
+        f"{torch.get_num_threads()} threads:"
+    )
+    print(f"  GanModule (batched, packed): {module_seconds:8.2f} s")
+    print(f"  plain per-sequence loop:     {plain_seconds:8.2f} s")
+    print(f"  ratio plain / GanModule:     {plain_seconds / module_seconds:8.2f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,84 @@
+"""Scalers, padding, Algorithm-1 batch sampling and chunking (no files needed)."""
+
+import numpy as np
+import pytest
+import torch
+
+from gesture_lit.data.datamodule import (
+    MinMaxScaler,
+    RandomBatchSampler,
+    chunk_sequences,
+    pad_collate,
+    split_batch,
+)
+
+
+def test_min_max_scaler_maps_training_range_to_minus_one_one_and_inverts():
+    rng = np.random.default_rng(0)
+    frames = rng.normal(size=(200, 4)) * [1, 10, 0.1, 0] + [0, 5, -3, 7]
+    scaler = MinMaxScaler().fit(frames)
+    scaled = scaler.transform(frames)
+    np.testing.assert_allclose(scaled[:, :3].min(axis=0), -1, atol=1e-12)
+    np.testing.assert_allclose(scaled[:, :3].max(axis=0), 1, atol=1e-12)
+    np.testing.assert_allclose(scaled[:, 3], 0)  # a constant dimension maps to 0
+    np.testing.assert_allclose(scaler.inverse_transform(scaled), frames, atol=1e-9)
+    tensor = torch.from_numpy(scaled)
+    np.testing.assert_allclose(scaler.inverse_transform(tensor).numpy(), frames, atol=1e-9)
+    restored = MinMaxScaler.from_state_dict(scaler.state_dict())
+    np.testing.assert_allclose(restored.transform(frames), scaled)
+
+
+def item(length: int, value: float, name: str) -> dict:
+    return {
+        "speech": torch.full((length, 6), value),
+        "mfcc": torch.full((length, 26), value),
+        "motion": torch.full((length, 33), value),
+        "name": name,
+    }
+
+
+def test_pad_collate_pads_with_zeros_and_keeps_lengths():
+    batch = pad_collate([item(3, 1.0, "a"), item(5, 2.0, "b")])
+    assert batch["motion"].shape == (2, 5, 33)
+    assert batch["lengths"].tolist() == [3, 5]
+    assert batch["names"] == ["a", "b"]
+    assert torch.all(batch["speech"][0, 3:] == 0) and torch.all(batch["speech"][0, :3] == 1)
+
+
+def test_split_batch_trims_each_part_to_its_longest():
+    batch = pad_collate([item(3, 1.0, "a"), item(2, 2.0, "b"), item(7, 3.0, "c"), item(4, 4.0, "d")])
+    first, second = split_batch(batch, 2)
+    assert first["motion"].shape == (2, 3, 33) and second["motion"].shape == (2, 7, 33)
+    assert first["names"] == ["a", "b"] and second["lengths"].tolist() == [7, 4]
+    with pytest.raises(ValueError, match="3 equal parts"):
+        split_batch(batch, 3)
+
+
+def test_random_batch_sampler_draws_independent_batches_without_repeats_inside_one():
+    sampler = RandomBatchSampler(10, batch_size=4, batches_per_iteration=3, iterations_per_epoch=50, seed=1)
+    iterations = list(sampler)
+    assert len(iterations) == 50 and all(len(ix) == 12 for ix in iterations)
+    for ix in iterations:
+        for part in (ix[0:4], ix[4:8], ix[8:12]):
+            assert len(set(part)) == 4
+    counts = np.bincount(np.concatenate(iterations), minlength=10)
+    assert counts.min() > 0.6 * counts.mean()  # every sequence is drawn, roughly uniformly
+    again = RandomBatchSampler(10, batch_size=4, batches_per_iteration=3, iterations_per_epoch=50, seed=1)
+    assert list(again) == iterations
+    assert list(sampler) != iterations  # the next epoch continues the random stream
+
+
+def test_random_batch_sampler_caps_batch_at_corpus_size():
+    sampler = RandomBatchSampler(3, batch_size=32)
+    assert [sorted(ix) for ix in sampler] == [[0, 1, 2]]
+
+
+def test_chunk_sequences_cuts_training_utterances():
+    items = [{k: np.arange(100)[:, None].repeat(2, 1) for k in ("speech", "mfcc", "motion")}]
+    chunks, names = chunk_sequences(items, ["u"], 40)
+    assert [len(c["motion"]) for c in chunks] == [40, 40, 20]
+    assert names == ["u@0", "u@40", "u@80"]
+    chunks, _ = chunk_sequences(items, ["u"], 45)  # remainder of 10 < half a chunk is dropped
+    assert [len(c["motion"]) for c in chunks] == [45, 45]
+    short = [{k: np.zeros((10, 2)) for k in ("speech", "mfcc", "motion")}]
+    assert len(chunk_sequences(short, ["s"], 40)[0][0]["motion"]) == 10

@@ -1,0 +1,151 @@
+"""Algorithm 1 in GanModule: the unrolled discriminator steps shape G's update and are then discarded."""
+
+import copy
+
+import lightning as L
+import pytest
+import torch
+
+from gesture_lit.models.gan import GanModule
+
+
+def random_batch(n_sequences: int, max_len: int = 12, seed: int = 0) -> dict:
+    g = torch.Generator().manual_seed(seed)
+    lengths = torch.randint(4, max_len + 1, (n_sequences,), generator=g)
+    lengths[0] = max_len
+    speech = torch.rand(n_sequences, max_len, 6, generator=g) * 2 - 1
+    motion = torch.rand(n_sequences, max_len, 9, generator=g) * 2 - 1
+    for i, length in enumerate(lengths):
+        speech[i, length:] = 0
+        motion[i, length:] = 0
+    return {
+        "speech": speech,
+        "mfcc": speech,
+        "motion": motion,
+        "lengths": lengths,
+        "names": [str(i) for i in range(n_sequences)],
+    }
+
+
+def tiny_gan(**overrides) -> GanModule:
+    options = dict(
+        speech_dim=6,
+        pose_dim=9,
+        noise_dim=3,
+        embed_dim=8,
+        hidden_size=8,
+        num_layers=1,
+        lr_generator=1e-2,
+        lr_discriminator=1e-2,
+        unroll_steps=3,
+    )
+    options.update(overrides)
+    return GanModule(**options)
+
+
+def fit_iterations(model: GanModule, iterations: int, batch_size: int = 4) -> L.Trainer:
+    batch = random_batch(batch_size * model.batches_per_iteration)
+    loader = torch.utils.data.DataLoader([batch] * iterations, batch_size=None)
+    trainer = L.Trainer(
+        max_steps=iterations * model.steps_per_iteration,
+        accelerator="cpu",
+        logger=False,
+        enable_checkpointing=False,
+        enable_progress_bar=False,
+        enable_model_summary=False,
+        limit_val_batches=0,
+    )
+    trainer.fit(model, train_dataloaders=loader)
+    return trainer
+
+
+def record_discriminator(model: GanModule) -> dict:
+    """Wrap the D and G steps to snapshot D's parameters after the first D step and when G steps."""
+    snapshots = {"after_d_steps": [], "at_g_step": None}
+    d_step, g_step = model._discriminator_step, model._generator_step
+
+    def recording_d_step(*args, **kwargs):
+        result = d_step(*args, **kwargs)
+        snapshots["after_d_steps"].append(copy.deepcopy(model.discriminator.state_dict()))
+        return result
+
+    def recording_g_step(*args, **kwargs):
+        snapshots["at_g_step"] = copy.deepcopy(model.discriminator.state_dict())
+        return g_step(*args, **kwargs)
+
+    model._discriminator_step, model._generator_step = recording_d_step, recording_g_step
+    return snapshots
+
+
+def same_state(a: dict, b: dict) -> bool:
+    return all(torch.equal(a[k], b[k]) for k in a)
+
+
+@pytest.mark.parametrize("style", ["paper", "official"])
+def test_unrolled_steps_are_discarded_after_the_generator_step(style):
+    torch.manual_seed(0)
+    model = tiny_gan(unroll_style=style)
+    snapshots = record_discriminator(model)
+    fit_iterations(model, iterations=1)
+    assert len(snapshots["after_d_steps"]) == 1 + 3
+    after_first = snapshots["after_d_steps"][0]
+    # D ends the iteration exactly where its first step left it ...
+    assert same_state(model.discriminator.state_dict(), after_first)
+    # ... while G's step saw the unrolled D (its last unrolled state, not the first-step one).
+    assert not same_state(snapshots["at_g_step"], after_first)
+    assert same_state(snapshots["at_g_step"], snapshots["after_d_steps"][-1])
+
+
+def test_optimizer_state_restored_in_paper_style_only():
+    for style, expected_steps in (("paper", 1), ("official", 4)):
+        torch.manual_seed(0)
+        model = tiny_gan(unroll_style=style)
+        trainer = fit_iterations(model, iterations=1)
+        d_optimizer = trainer.optimizers[1]
+        steps = {float(s["step"]) for s in d_optimizer.state.values()}
+        assert steps == {float(expected_steps)}, style
+
+
+def test_cgan_takes_one_d_and_one_g_step_per_iteration():
+    torch.manual_seed(0)
+    model = tiny_gan(unroll_steps=0)
+    snapshots = record_discriminator(model)
+    trainer = fit_iterations(model, iterations=3)
+    assert model.steps_per_iteration == 2
+    assert len(snapshots["after_d_steps"]) == 3
+    assert trainer.global_step == 6 and model.iteration == 3
+
+
+def test_iteration_counts_algorithm_1_iterations_not_optimizer_steps():
+    torch.manual_seed(0)
+    model = tiny_gan(unroll_steps=3)
+    trainer = fit_iterations(model, iterations=2)
+    assert trainer.global_step == 2 * (3 + 2)
+    assert model.iteration == 2
+
+
+def test_paper_style_draws_a_fresh_batch_for_each_unrolled_step():
+    model = tiny_gan(unroll_steps=3, unroll_style="paper")
+    assert model.batches_per_iteration == 4
+    assert tiny_gan(unroll_steps=3, unroll_style="official").batches_per_iteration == 1
+
+
+def test_generator_changes_and_uses_noise():
+    torch.manual_seed(0)
+    model = tiny_gan(unroll_steps=1)
+    before = copy.deepcopy(model.generator.state_dict())
+    fit_iterations(model, iterations=2)
+    assert not same_state(before, model.generator.state_dict())
+    batch = random_batch(3)
+    model.eval()
+    a = model.generate(batch, model.noise_for(batch, torch.Generator().manual_seed(1)))
+    b = model.generate(batch, model.noise_for(batch, torch.Generator().manual_seed(2)))
+    assert a.shape == (3, 12, 9)
+    assert not torch.allclose(a, b)
+
+
+def test_bad_unroll_settings_are_rejected():
+    with pytest.raises(ValueError, match="unroll_style"):
+        tiny_gan(unroll_style="bogus")
+    with pytest.raises(ValueError, match="unroll_steps"):
+        tiny_gan(unroll_steps=-1)

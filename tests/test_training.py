@@ -1,0 +1,71 @@
+"""End-to-end smoke runs of every model config on a tiny synthetic corpus, and a Hydra multirun."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+import torch
+from conftest import REPO_ROOT, compose_config
+
+from gesture_lit.training import train
+
+
+@pytest.mark.parametrize("model", ["cgan", "unrolled_cgan", "proposed", "baseline"])
+def test_each_model_config_trains_and_writes_metrics(model, tmp_path, shared_cache):
+    cfg = compose_config([f"model={model}", "experiment=tiny"], tmp_path, shared_cache)
+    metrics = train(cfg)
+    written = json.loads((tmp_path / "metrics.json").read_text())
+    assert written["test"]["kde_mean"] == pytest.approx(metrics["test"]["kde_mean"])
+    assert written["iterations"] == cfg.trainer.max_steps
+    assert written["test"]["n_sequences"] == 2
+    assert len(written["test"]["kde_per_seed"]) == 2
+    assert (tmp_path / "checkpoints" / "last.ckpt").is_file()
+    assert list((tmp_path / "tb").glob("events.out.tfevents.*"))
+    checkpoint = torch.load(tmp_path / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
+    assert checkpoint["config"]["model"]["_target_"] == cfg.model._target_
+    assert "GestureDataModule" in checkpoint and "scalers" in checkpoint["GestureDataModule"]
+    if model == "baseline":
+        assert written["test"]["noise_spread"] == 0.0
+    else:
+        assert written["test"]["noise_spread"] > 0.0
+        assert 0.0 < written["train"]["d_real"] < 1.0
+    if model == "proposed":
+        assert cfg.model.eval_noise == "variating"
+
+
+def test_seed_zero_is_honoured(tmp_path, shared_cache):
+    results = []
+    for run in ("a", "b"):
+        cfg = compose_config(
+            ["model=cgan", "experiment=tiny", "seed=0", "trainer.deterministic=true"],
+            tmp_path / run,
+            shared_cache,
+        )
+        results.append(train(cfg)["test"]["kde_per_seed"])
+    assert results[0] == results[1]
+
+
+@pytest.mark.slow
+def test_multirun_sweep_over_noise_chunk_length(tmp_path, shared_cache):
+    env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), HYDRA_FULL_ERROR="1")
+    command = [
+        sys.executable,
+        str(REPO_ROOT / "train.py"),
+        "-m",
+        "model=proposed",
+        "experiment=tiny",
+        "noise.F=20,30",
+        f"paths.log_dir={tmp_path}",
+        f"paths.cache_dir={shared_cache}",
+    ]
+    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    metrics = sorted(tmp_path.glob("multiruns/*/*/*/metrics.json"))
+    assert [p.parent.name for p in metrics] == [
+        "0_experiment=tiny,model=proposed,noise.F=20",
+        "1_experiment=tiny,model=proposed,noise.F=30",
+    ]
+    for path in metrics:
+        assert json.loads(path.read_text())["status"] in ("ok", "failed")
