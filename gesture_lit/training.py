@@ -144,6 +144,8 @@ def train(cfg: DictConfig) -> dict:
     if metrics["problems"]:
         metrics["status"] = "failed"
     metrics["total_seconds"] = round(time.time() - started, 1)
+    if not trainer.is_global_zero:  # data-parallel: one process writes the results
+        return metrics
     write_json_atomic(output_dir / "metrics.json", metrics)
 
     for logger in trainer.loggers:

@@ -34,49 +34,45 @@ def brute_force_log_density(train: np.ndarray, query: np.ndarray, bandwidth: flo
 
 def brute_force_cv_scores(samples: np.ndarray, bandwidths: np.ndarray) -> np.ndarray:
     """Mean over KFold(3) folds of the held-out total log density, per bandwidth."""
-    folds = list(KFold(3).split(samples))
-    return np.array(
-        [
-            np.mean([brute_force_log_density(samples[tr], samples[te], h).sum() for tr, te in folds])
-            for h in bandwidths
-        ]
-    )
+    fold_scores = []
+    for train, held_out in KFold(3).split(samples):
+        sq_dist = ((samples[held_out][:, None, :] - samples[train][None]) ** 2).sum(-1)
+        log_norm = np.log(len(train)) + 0.5 * samples.shape[1] * np.log(2 * np.pi * bandwidths**2)
+        log_sums = np.array([logsumexp(-sq_dist / (2 * h**2), axis=1).sum() for h in bandwidths])
+        fold_scores.append(log_sums - len(held_out) * log_norm)
+    return np.mean(fold_scores, axis=0)
 
 
-# Data on which scikit-learn's tree KDE is numerically accurate over the whole default grid (5-D), and the
-# same in 33-D, where it is accurate only from about the optimal bandwidth up (see gesture_lit/eval/kde.py).
-FIVE_D = [(600, 5, 0.25), (601, 5, 0.25), (602, 5, 0.25)]
-THIRTY_THREE_D = [(300, 33, 1.0), (301, 33, 1.0), (302, 33, 1.0)]
+# (frames, dim, std, first bandwidth index from which scikit-learn's tree KDE is numerically accurate on the
+# data): in 5-D it is accurate over the whole default grid, in 33-D only from about the optimum up (see
+# gesture_lit/eval/kde.py). Frame counts cover N % 3 == 0, 1 and 2 (KFold's uneven folds).
+SKLEARN_CASES = [
+    (600, 5, 0.25, 0),
+    (601, 5, 0.25, 0),
+    (300, 33, 1.0, 11),
+    (301, 33, 1.0, 11),
+    (302, 33, 1.0, 11),
+]
 
 
-@pytest.mark.parametrize("n_frames, dim, std", FIVE_D + THIRTY_THREE_D)
-def test_bandwidth_and_mean_match_sklearn(n_frames, dim, std):
+@pytest.mark.parametrize("n_frames, dim, std, accurate_from", SKLEARN_CASES)
+def test_protocol_matches_sklearn(n_frames, dim, std, accurate_from):
     generated, real = mixture(1, n_frames, dim, std), mixture(2, n_frames // 2, dim, std)
     search = GridSearchCV(KernelDensity(), {"bandwidth": DEFAULT_BANDWIDTHS}, cv=3).fit(generated)
     best = search.best_params_["bandwidth"]
     expected_mean = KernelDensity(bandwidth=best).fit(generated).score_samples(real).mean()
 
+    bandwidth, mean_scores = select_bandwidth(generated)
     score = kde_log_likelihood(generated, real, n_sequences=10)
 
+    assert bandwidth == best
+    assert 0 < search.best_index_ < len(DEFAULT_BANDWIDTHS) - 1  # an interior optimum: the choice is tested
+    np.testing.assert_allclose(
+        mean_scores[accurate_from:], search.cv_results_["mean_test_score"][accurate_from:], rtol=1e-6
+    )
     assert score.bandwidth == best
-    assert 0 < DEFAULT_BANDWIDTHS.tolist().index(best) < len(DEFAULT_BANDWIDTHS) - 1  # an interior optimum
     assert abs(score.mean - expected_mean) < 1e-3
     assert score.per_frame.shape == (len(real),)
-
-
-@pytest.mark.parametrize(
-    "n_frames, dim, std, bandwidths",
-    [(n, d, s, DEFAULT_BANDWIDTHS) for n, d, s in FIVE_D]
-    + [(n, d, s, DEFAULT_BANDWIDTHS[11:]) for n, d, s in THIRTY_THREE_D],
-)
-def test_cv_scores_match_sklearn(n_frames, dim, std, bandwidths):
-    samples = mixture(1, n_frames, dim, std)
-    search = GridSearchCV(KernelDensity(), {"bandwidth": bandwidths}, cv=3).fit(samples)
-
-    bandwidth, mean_scores = select_bandwidth(samples, bandwidths)
-
-    np.testing.assert_allclose(mean_scores, search.cv_results_["mean_test_score"], rtol=1e-6)
-    assert bandwidth == search.best_params_["bandwidth"]
 
 
 @pytest.mark.parametrize("n_frames, dim, std", [(600, 5, 1.0), (301, 33, 1.0), (302, 33, 0.3)])

@@ -69,3 +69,24 @@ def test_multirun_sweep_over_noise_chunk_length(tmp_path, shared_cache):
     ]
     for path in metrics:
         assert json.loads(path.read_text())["status"] in ("ok", "failed")
+
+
+@pytest.mark.slow
+def test_ddp_with_two_cpu_processes(tmp_path, shared_cache):
+    env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), HYDRA_FULL_ERROR="1", OMP_NUM_THREADS="1")
+    run_dir = tmp_path / "run"
+    command = [
+        sys.executable,
+        str(REPO_ROOT / "train.py"),
+        "experiment=tiny",
+        "trainer=ddp",
+        "trainer.devices=2",
+        f"hydra.run.dir={run_dir}",
+        f"paths.cache_dir={shared_cache}",
+    ]
+    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    assert metrics["iterations"] == 4
+    assert (run_dir / "checkpoints" / "last.ckpt").is_file()
+    assert "train_ddp_process_1.log" in {p.name for p in run_dir.iterdir()}

@@ -297,12 +297,15 @@ class GestureDataModule(L.LightningDataModule):
 
     # -- loaders ----------------------------------------------------------------------------------------
     def train_dataloader(self) -> DataLoader:
+        # Under data-parallel training every process draws its own random batches (the trainer sets
+        # use_distributed_sampler=False: Algorithm 1 samples batches, it does not partition the corpus).
+        rank = self.trainer.global_rank if self.trainer is not None else 0
         sampler = RandomBatchSampler(
             len(self.datasets["train"]),
             self.batch_size,
             self.batches_per_iteration,
             self.iterations_per_epoch,
-            self.seed,
+            seed=self.seed + 1000 * rank,
         )
         return DataLoader(
             self.datasets["train"],

@@ -67,16 +67,18 @@ class GestureModule(L.LightningModule):
     def on_validation_epoch_end(self) -> None:
         if not self._val_outputs or self.trainer.sanity_checking:
             return
+        # Original units where the data module can invert its scaling; scaled units otherwise.
         datamodule = self.trainer.datamodule
+        unscale = getattr(datamodule, "unscale_motion", lambda x: x)
         generated, second, real = [], [], []
         for out in self._val_outputs:
             mask = length_mask(out["lengths"], out["real"].shape[1])
             generated.append(out["generated"][mask])
             second.append(out["second"][mask])
             real.append(out["real"][mask])
-        generated = datamodule.unscale_motion(torch.cat(generated).double()).numpy()
-        second = datamodule.unscale_motion(torch.cat(second).double()).numpy()
-        real = datamodule.unscale_motion(torch.cat(real).double()).numpy()
+        generated = unscale(torch.cat(generated).double()).numpy()
+        second = unscale(torch.cat(second).double()).numpy()
+        real = unscale(torch.cat(real).double()).numpy()
         n_sequences = sum(len(out["lengths"]) for out in self._val_outputs)
         score = kde_log_likelihood(generated, real, n_sequences=n_sequences)
         metrics = {
@@ -88,7 +90,7 @@ class GestureModule(L.LightningModule):
         }
         self.log_dict(metrics, prog_bar=False)
         self.log("val_kde", metrics["val/kde"], prog_bar=True, logger=False)
-        if self.figure_every and self._validations % self.figure_every == 0:
+        if self.figure_every and datamodule is not None and self._validations % self.figure_every == 0:
             self._log_figure(self._val_outputs[0], datamodule)
         self._validations += 1
 
