@@ -78,6 +78,7 @@ class GanModule(GestureModule):
             raise ValueError(f"model.unroll_style must be one of {UNROLL_STYLES}, got {unroll_style!r}")
         if unroll_steps < 0:
             raise ValueError(f"model.unroll_steps must be >= 0, got {unroll_steps}")
+        betas = tuple(float(b) for b in betas)  # plain floats, so checkpoints load with weights_only=True
         self.save_hyperparameters()
         self.automatic_optimization = False
         self.generator = Generator(speech_dim, noise_dim, pose_dim, embed_dim, hidden_size, num_layers)
