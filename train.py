@@ -12,6 +12,8 @@ import os
 from pathlib import Path
 
 import hydra
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig
 
 os.environ.setdefault("GESTURE_LIT_ROOT", str(Path(__file__).resolve().parent))
@@ -19,14 +21,22 @@ os.environ.setdefault("GESTURE_LIT_ROOT", str(Path(__file__).resolve().parent))
 
 @hydra.main(version_base="1.3", config_path="conf", config_name="train")
 def main(cfg: DictConfig) -> float:
-    from gesture_lit.training import train
+    from gesture_lit.training import record_failure, train
 
     # Lightning installs its own console handlers; let its records go through Hydra's (console + run log)
     # once instead of twice.
     for name in ("lightning", "lightning.pytorch", "lightning.fabric"):
         logging.getLogger(name).handlers.clear()
-    metrics = train(cfg)
-    return metrics["test"]["kde_mean"]
+    try:
+        metrics = train(cfg)
+    except Exception as error:
+        if HydraConfig.get().mode != RunMode.MULTIRUN:
+            raise
+        # In a sweep, one failing job must neither stop the others nor vanish: record it and go on.
+        record_failure(Path(cfg.paths.output_dir), error)
+        logging.getLogger(__name__).exception("job failed; recorded in metrics.json, the sweep goes on")
+        return float("nan")
+    return metrics.get("test", {}).get("kde_mean", float("nan"))
 
 
 if __name__ == "__main__":

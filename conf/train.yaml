@@ -18,6 +18,11 @@ task_name: train
 # Seed of everything (python, numpy, torch, dataloader workers). 0 is a seed like any other.
 seed: 0
 
+# torch intra-op CPU threads; null keeps torch's default (one per core). These LSTMs are small: on a 2-core
+# machine with anything else running, 2 OpenMP threads wait on each other (measured 5-10x slower per
+# iteration), while 1 thread costs at most ~1.5x on an idle machine. GPU runs are unaffected.
+torch_threads: 1
+
 # Shared network sizes; each model config takes the ones it uses.
 net:
   embed_dim: 64      # width of the per-frame linear layers before the LSTMs (paper: 64)
@@ -35,6 +40,11 @@ gan:
 # Deterministic baseline schedule (experiment presets set it).
 baseline:
   autoencoder_iterations: 300   # iterations of the autoencoder stage; the rest of trainer.max_steps trains SpeechE
+
+# Reuse the model of an earlier run whose training settings (data, model, training, seed) match, instead of
+# training again: `python train.py -m noise.F=20,30,40,50,60` trains once and evaluates five times. Models are
+# kept under ${paths.log_dir}/trained/<signature>/.
+reuse_trained: true
 
 # Resume a run: the path of a checkpoint to continue from (Lightning restores optimizers and step counts).
 ckpt_path: null

@@ -7,14 +7,21 @@ are converted to optimizer steps for Lightning.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import hashlib
 import json
 import logging
 import os
+import shutil
 import tempfile
 import time
+import traceback
 from pathlib import Path
 
+import hydra
 import lightning as L
+import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
@@ -37,6 +44,16 @@ def write_json_atomic(path: Path, data: dict) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def record_failure(output_dir: Path, error: BaseException) -> None:
+    """metrics.json for a job that crashed: status failed, the error, and its traceback in error.txt."""
+    output_dir.mkdir(parents=True, exist_ok=True)
+    (output_dir / "error.txt").write_text("".join(traceback.format_exception(error)))
+    write_json_atomic(
+        output_dir / "metrics.json",
+        {"status": "failed", "error": f"{type(error).__name__}: {error}", "problems": [str(error)]},
+    )
 
 
 def build_datamodule(cfg: DictConfig):
@@ -109,55 +126,169 @@ def final_train_stats(trainer: L.Trainer) -> dict:
     return stats
 
 
+# Config keys that change how a trained model is evaluated or where things go, not what is trained: runs that
+# differ only in these share one trained model (`python train.py -m noise.F=20,30,40` trains once).
+EVALUATION_ONLY_KEYS = (
+    "paths",
+    "hydra",
+    "eval",
+    "noise",
+    "logger",
+    "callbacks",
+    "ckpt_path",
+    "task_name",
+    "torch_threads",
+    "reuse_trained",
+    "model.eval_noise",
+    "model.chunk_frames",
+    "model.p_repeat",
+    "model.figure_every",
+    "trainer.enable_progress_bar",
+    "trainer.enable_model_summary",
+    "data.progress",
+    "data.num_workers",
+    "data.eval_batch_size",
+)
+EVALUATION_MODEL_KEYS = ("eval_noise", "chunk_frames", "p_repeat")
+
+
+def training_signature(cfg: DictConfig) -> str:
+    """A digest of everything that determines the trained weights (data, model, training, seed)."""
+    tree = OmegaConf.to_container(cfg, resolve=True)
+    for dotted in EVALUATION_ONLY_KEYS:
+        *parents, leaf = dotted.split(".")
+        node = tree
+        for parent in parents:
+            node = node.get(parent, {}) if isinstance(node, dict) else {}
+        if isinstance(node, dict):
+            node.pop(leaf, None)
+    tree.get("data", {}).pop("cache_dir", None)  # where features are cached does not change them
+    return hashlib.sha256(json.dumps(tree, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+@contextlib.contextmanager
+def file_lock(path: Path):
+    """An exclusive lock held while the block runs (other processes wait): parallel sweep jobs with the same
+    training signature train it once."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def table_row(cfg: DictConfig, model) -> str:
+    """The Table 1 row a run scores: Baseline, CGAN*, Unrolled-CGAN*, Proposed (F=..)** (or CGAN (F=..)**)."""
+    if not model.is_generative:
+        return "Baseline"
+    unrolled = model.hparams.unroll_steps > 0
+    if model.hparams.eval_noise == "variating":
+        return f"{'Proposed' if unrolled else 'CGAN'} (F={model.hparams.chunk_frames})**"
+    return "Unrolled-CGAN*" if unrolled else "CGAN*"
+
+
+def reuse_allowed(cfg: DictConfig) -> bool:
+    strategy = str(cfg.trainer.get("strategy", ""))
+    return bool(cfg.get("reuse_trained", True)) and "ddp" not in strategy and cfg.get("ckpt_path") is None
+
+
+def fit(cfg: DictConfig, datamodule, output_dir: Path):
+    """Train the configured model; returns (model, trainer, facts about the training)."""
+    started = time.time()
+    model = build_model(cfg, datamodule)
+    datamodule.batches_per_iteration = getattr(model, "batches_per_iteration", 1)
+    trainer = build_trainer(cfg, model, output_dir)
+    trainer.fit(model, datamodule=datamodule, ckpt_path=cfg.get("ckpt_path"))
+    trainer.save_checkpoint(output_dir / "checkpoints" / "last.ckpt")
+    facts = {
+        "iterations": model.iteration,
+        "fit_seconds": round(time.time() - started, 1),
+        "train": final_train_stats(trainer),
+        "dev_last": {
+            k[len("val/") :]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")
+        },
+        "trained_in": str(output_dir),
+    }
+    return model, trainer, facts
+
+
+def load_trained(cfg: DictConfig, checkpoint: Path):
+    """A stored model with this run's evaluation settings (noise kind, chunk length) applied."""
+    model_class = hydra.utils.get_class(cfg.model._target_)
+    overrides = {k: cfg.model[k] for k in EVALUATION_MODEL_KEYS if k in cfg.model}
+    return model_class.load_from_checkpoint(checkpoint, map_location="cpu", weights_only=True, **overrides)
+
+
+def fit_or_reuse(cfg: DictConfig, datamodule, output_dir: Path):
+    """Train, or load the model an earlier run trained with the same signature (`reuse_trained`).
+
+    Returns (model, trainer or None, facts); the facts say where the weights came from.
+    """
+    if not reuse_allowed(cfg):
+        model, trainer, facts = fit(cfg, datamodule, output_dir)
+        return model, trainer, {**facts, "checkpoint_source": "trained"}
+    store = Path(cfg.paths.log_dir) / "trained" / training_signature(cfg)
+    with file_lock(store.with_suffix(".lock")):
+        done = store / "done.json"
+        if done.is_file():
+            facts = json.loads(done.read_text())
+            model = load_trained(cfg, store / "model.ckpt")
+            log.info("reusing the model trained in %s (same training settings)", facts["trained_in"])
+            return model, None, {**facts, "checkpoint_source": f"reused {store}"}
+        model, trainer, facts = fit(cfg, datamodule, output_dir)
+        store.mkdir(parents=True, exist_ok=True)
+        tmp = store / "model.ckpt.tmp"
+        shutil.copyfile(output_dir / "checkpoints" / "last.ckpt", tmp)
+        os.replace(tmp, store / "model.ckpt")
+        write_json_atomic(done, facts)
+    return model, trainer, {**facts, "checkpoint_source": "trained"}
+
+
 def train(cfg: DictConfig) -> dict:
-    """Fit the configured model, evaluate it on the test split and write `metrics.json`; returns the metrics."""
+    """Fit (or reuse) the configured model, evaluate it on the test split and write `metrics.json`."""
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
+    if cfg.get("torch_threads") is not None:
+        torch.set_num_threads(int(cfg.torch_threads))
     L.seed_everything(cfg.seed, workers=True)
     started = time.time()
 
     datamodule = build_datamodule(cfg)
     log.info("data: %s", datamodule.summary())
-    model = build_model(cfg, datamodule)
-    datamodule.batches_per_iteration = getattr(model, "batches_per_iteration", 1)
-    trainer = build_trainer(cfg, model, output_dir)
-    trainer.fit(model, datamodule=datamodule, ckpt_path=cfg.get("ckpt_path"))
-    checkpoint_dir = output_dir / "checkpoints"
-    trainer.save_checkpoint(checkpoint_dir / "last.ckpt")
-    fit_seconds = time.time() - started
+    model, trainer, facts = fit_or_reuse(cfg, datamodule, output_dir)
+    if trainer is not None and not trainer.is_global_zero:  # data-parallel: one process evaluates and writes
+        return {}
 
     metrics = {
         "status": "ok",
         "problems": [],
+        "row": table_row(cfg, model),
         "model": cfg.model._target_.rsplit(".", 1)[-1],
         "seed": int(cfg.seed),
-        "iterations": model.iteration,
-        "fit_seconds": round(fit_seconds, 1),
-        "train": final_train_stats(trainer),
+        **facts,
         "test": evaluate_model(model, datamodule, "test", list(cfg.eval.seeds)),
         "ground_truth": ground_truth_kde(datamodule, "test"),
-        "checkpoints": sorted(str(p) for p in checkpoint_dir.glob("*.ckpt")),
+        "checkpoints": sorted(str(p) for p in (output_dir / "checkpoints").glob("*.ckpt")),
     }
-    dev = {k[len("val/") :]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")}
-    metrics["dev_last"] = dev
     metrics["problems"] = diagnose(metrics, metrics["train"], model.is_generative, cfg.eval.collapse_fraction)
     if metrics["problems"]:
         metrics["status"] = "failed"
     metrics["total_seconds"] = round(time.time() - started, 1)
-    if not trainer.is_global_zero:  # data-parallel: one process writes the results
-        return metrics
     write_json_atomic(output_dir / "metrics.json", metrics)
 
-    for logger in trainer.loggers:
-        flat = OmegaConf.to_container(cfg, resolve=True)
-        hparams = {k: v for k, v in _flatten(flat).items() if not k.startswith(("paths", "hydra"))}
-        logger.log_hyperparams(
-            hparams,
-            {
-                "hparam/test_kde": metrics["test"]["kde_mean"],
-                "hparam/noise_spread": metrics["test"]["noise_spread"],
-            },
-        )
+    if trainer is not None:
+        for logger in trainer.loggers:
+            flat = OmegaConf.to_container(cfg, resolve=True)
+            hparams = {k: v for k, v in _flatten(flat).items() if not k.startswith(("paths", "hydra"))}
+            logger.log_hyperparams(
+                hparams,
+                {
+                    "hparam/test_kde": metrics["test"]["kde_mean"],
+                    "hparam/noise_spread": metrics["test"]["noise_spread"],
+                },
+            )
     _report(metrics, output_dir)
     return metrics
 

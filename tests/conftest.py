@@ -29,5 +29,10 @@ def compose_config(overrides: list[str], output_dir: Path, cache_dir: Path):
     with initialize_config_dir(str(REPO_ROOT / "conf"), version_base="1.3"):
         return compose(
             "train",
-            overrides=[*overrides, f"paths.output_dir={output_dir}", f"paths.cache_dir={cache_dir}"],
+            overrides=[
+                f"paths.output_dir={output_dir}",
+                f"paths.cache_dir={cache_dir}",
+                f"paths.log_dir={output_dir}/log",
+                *overrides,
+            ],
         )

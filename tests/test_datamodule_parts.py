@@ -82,3 +82,12 @@ def test_chunk_sequences_cuts_training_utterances():
     assert [len(c["motion"]) for c in chunks] == [45, 45]
     short = [{k: np.zeros((10, 2)) for k in ("speech", "mfcc", "motion")}]
     assert len(chunk_sequences(short, ["s"], 40)[0][0]["motion"]) == 10
+
+
+def test_shared_range_scaler_keeps_relative_sizes():
+    frames = np.stack([np.linspace(-10, 10, 50), np.linspace(4, 6, 50)], axis=1)
+    scaled = MinMaxScaler(shared_range=True).fit(frames).transform(frames)
+    np.testing.assert_allclose(scaled[:, 0].min(), -1) and np.testing.assert_allclose(scaled[:, 0].max(), 1)
+    np.testing.assert_allclose([scaled[:, 1].min(), scaled[:, 1].max()], [-0.1, 0.1])
+    restored = MinMaxScaler.from_state_dict(MinMaxScaler(shared_range=True).fit(frames).state_dict())
+    np.testing.assert_allclose(restored.inverse_transform(scaled), frames)

@@ -90,3 +90,49 @@ def test_ddp_with_two_cpu_processes(tmp_path, shared_cache):
     assert metrics["iterations"] == 4
     assert (run_dir / "checkpoints" / "last.ckpt").is_file()
     assert "train_ddp_process_1.log" in {p.name for p in run_dir.iterdir()}
+
+
+def test_runs_differing_only_in_evaluation_settings_share_one_trained_model(tmp_path, shared_cache):
+    store = tmp_path / "store"
+    first = compose_config(
+        ["model=unrolled_cgan", "experiment=tiny", f"paths.log_dir={store}"], tmp_path / "a", shared_cache
+    )
+    second = compose_config(
+        ["model=proposed", "noise.F=20", "experiment=tiny", f"paths.log_dir={store}"],
+        tmp_path / "b",
+        shared_cache,
+    )
+    third = compose_config(
+        ["model=unrolled_cgan", "experiment=tiny", "seed=1", f"paths.log_dir={store}"],
+        tmp_path / "c",
+        shared_cache,
+    )
+    a, b, c = train(first), train(second), train(third)
+    assert a["checkpoint_source"] == "trained" and c["checkpoint_source"] == "trained"
+    assert b["checkpoint_source"].startswith("reused")
+    assert b["row"] == "Proposed (F=20)**" and a["row"] == "Unrolled-CGAN*"
+    assert b["iterations"] == a["iterations"]
+    assert not (tmp_path / "b" / "checkpoints").exists()  # nothing was trained in the reusing run
+    assert len(list(store.glob("trained/*/model.ckpt"))) == 2
+
+
+@pytest.mark.slow
+def test_a_failing_multirun_job_is_recorded_and_the_sweep_goes_on(tmp_path, shared_cache):
+    env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), OMP_NUM_THREADS="1")
+    command = [
+        sys.executable,
+        str(REPO_ROOT / "train.py"),
+        "-m",
+        "model=cgan",
+        "experiment=tiny",
+        "trainer.max_steps=0,2",
+        f"paths.log_dir={tmp_path}",
+        f"paths.cache_dir={shared_cache}",
+    ]
+    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    jobs = sorted(tmp_path.glob("multiruns/*/*/*/metrics.json"))
+    assert len(jobs) == 2
+    failed, ok = (json.loads(p.read_text()) for p in jobs)
+    assert failed["status"] == "failed" and "max_steps" in failed["error"]
+    assert ok["status"] in ("ok", "failed") and "test" in ok

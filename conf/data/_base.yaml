@@ -14,4 +14,6 @@ chunk_frames: null          # null trains on whole utterances (paper); an int cu
 eval_batch_size: 16
 num_workers: 0
 seed: ${seed}
+# per_dimension (paper): each pose value min-max scaled to (-1, 1); shared_range: one scale for all
+motion_scaling: per_dimension
 progress: true

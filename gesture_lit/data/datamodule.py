@@ -33,11 +33,17 @@ class MinMaxScaler:
     """Per-dimension affine map of [min, max] (fit on training frames) onto [-1, 1].
 
     Dimensions that are constant in the training data map to 0 (their range is treated as 1).
+    `shared_range=True` centres every dimension the same way but divides all of them by the largest
+    half-range, so the widest dimension spans [-1, 1] and the others keep their relative size (a joint that
+    barely moves stays nearly still instead of being blown up to the full range).
     """
 
-    def __init__(self, data_min: np.ndarray | None = None, data_max: np.ndarray | None = None):
+    def __init__(
+        self, data_min: np.ndarray | None = None, data_max: np.ndarray | None = None, shared_range: bool = False
+    ):
         self.data_min = None if data_min is None else np.asarray(data_min, dtype=np.float64)
         self.data_max = None if data_max is None else np.asarray(data_max, dtype=np.float64)
+        self.shared_range = shared_range
 
     def fit(self, frames: np.ndarray) -> MinMaxScaler:
         """frames: (N, D)."""
@@ -48,8 +54,10 @@ class MinMaxScaler:
     def _scale(self) -> tuple[np.ndarray, np.ndarray]:
         if self.data_min is None:
             raise RuntimeError("MinMaxScaler used before fit")
-        span = self.data_max - self.data_min
-        return (self.data_min + self.data_max) / 2, np.where(span > 1e-12, span / 2, 1.0)
+        half = (self.data_max - self.data_min) / 2
+        if self.shared_range:
+            half = np.full_like(half, half.max())
+        return (self.data_min + self.data_max) / 2, np.where(half > 1e-12, half, 1.0)
 
     def transform(self, x):
         """x: (..., D) numpy array or torch tensor; returns the same type."""
@@ -69,12 +77,16 @@ class MinMaxScaler:
             )
         return (x * half + centre).astype(np.asarray(x).dtype)
 
-    def state_dict(self) -> dict[str, list[float]]:
-        return {"data_min": self.data_min.tolist(), "data_max": self.data_max.tolist()}
+    def state_dict(self) -> dict:
+        return {
+            "data_min": self.data_min.tolist(),
+            "data_max": self.data_max.tolist(),
+            "shared_range": self.shared_range,
+        }
 
     @classmethod
     def from_state_dict(cls, state: dict) -> MinMaxScaler:
-        return cls(np.asarray(state["data_min"]), np.asarray(state["data_max"]))
+        return cls(np.asarray(state["data_min"]), np.asarray(state["data_max"]), state.get("shared_range", False))
 
 
 class SequenceDataset(Dataset):
@@ -191,6 +203,8 @@ class GestureDataModule(L.LightningDataModule):
         eval_batch_size: sequences per dev/test batch (in file order).
         num_workers: DataLoader workers.
         seed: seed of the training batch sampler.
+        motion_scaling: "per_dimension" (the paper: every pose value min-max scaled to (-1, 1) on its own) or
+            "shared_range" (one common scale for all pose values; see `MinMaxScaler`).
         progress: show a progress bar while extracting features.
     """
 
@@ -211,9 +225,13 @@ class GestureDataModule(L.LightningDataModule):
         eval_batch_size: int = 16,
         num_workers: int = 0,
         seed: int = 0,
+        motion_scaling: str = "per_dimension",
         progress: bool = True,
     ):
         super().__init__()
+        if motion_scaling not in ("per_dimension", "shared_range"):
+            raise ValueError(f"data.motion_scaling must be per_dimension or shared_range, got {motion_scaling!r}")
+        self.motion_scaling = motion_scaling
         self.corpus = corpus
         self.cache = FeatureCache(cache_dir)
         self.settings = FeatureSettings(
@@ -262,7 +280,10 @@ class GestureDataModule(L.LightningDataModule):
         if not self.scalers:
             train = self.features["train"]
             self.scalers = {
-                key: MinMaxScaler().fit(np.concatenate([item[key] for item in train])) for key in ARRAY_KEYS
+                key: MinMaxScaler(shared_range=key == "motion" and self.motion_scaling == "shared_range").fit(
+                    np.concatenate([item[key] for item in train])
+                )
+                for key in ARRAY_KEYS
             }
         for split in ("train", "dev", "test"):
             items = [self.scale(item) for item in self.features[split]]

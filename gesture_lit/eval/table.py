@@ -1,0 +1,389 @@
+"""Table 1 of the paper from the run folders of Hydra sweeps.
+
+    python -m gesture_lit.eval.table <sweep dir> [<sweep dir> ...] [--out DIR]
+
+Every job folder under the given folders (a folder holding `.hydra/overrides.yaml`) is read: its
+`metrics.json` (written by `gesture_lit.training.train`) says which Table 1 row it scores, whether it is a
+result (`status`) and its test-split KDE log-likelihood (nats per frame, mean and SE over the generation
+seeds). Jobs of one row (several seeds) are averaged. A job that failed, or never wrote its metrics, keeps its
+row in the table, marked with the reason; it never hides the other rows. The output is `table1.md` and
+`table1.csv`, beside the paper's numbers.
+
+Pure python + numpy + PyYAML (a Hydra dependency): no torch, so it runs anywhere the run folders are.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import os
+import re
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+# Mean log-likelihood of the test set, Wu et al. 2021, Table 1 (Takeuchi corpus). The * rows generate with
+# one noise vector per sequence, the ** rows with variating noise (Algorithm 2) of chunk length F.
+PAPER_TABLE1 = {
+    "Ground Truth": -29.98,
+    "Baseline": -508.82,
+    "CGAN*": -245.67,
+    "Unrolled-CGAN*": -118.91,
+    "Proposed (F=20)**": -177.86,
+    "Proposed (F=30)**": -161.30,
+    "Proposed (F=40)**": -107.58,
+    "Proposed (F=50)**": -107.98,
+    "Proposed (F=60)**": -126.20,
+}
+ROW_ORDER = list(PAPER_TABLE1)
+
+MISSING_METRICS = "no metrics.json (the job was killed or crashed before writing it)"
+NO_JOB = "no job folder scores this row"
+
+# Rows by model config name; `model=proposed` (and `unrolled_cgan` generating with variating noise, which is
+# the same model) gets "Proposed (F=<noise.F>)**".
+MODEL_ROWS = {"baseline": "Baseline", "cgan": "CGAN*", "unrolled_cgan": "Unrolled-CGAN*"}
+DEFAULT_MODEL = "unrolled_cgan"  # conf/train.yaml's default, for a job whose overrides do not name a model
+DEFAULT_F = "40"  # conf/noise/*.yaml's default chunk length
+
+# Optional extra measures under metrics["test"]["motion"]: column name -> path of keys.
+MOTION_COLUMNS = {
+    "hellinger_all": ("hellinger", "all"),
+    "hellinger_shoulders": ("hellinger", "shoulders"),
+    "hellinger_wrists": ("hellinger", "wrists"),
+    "diversity": ("diversity",),
+    "mode_tv": ("mode_tv",),
+}
+BASE_COLUMNS = ["row", "kde_mean", "kde_se", "paper", "n_jobs", "noise_spread"]
+
+MARKDOWN_HEADERS = {
+    "row": "model",
+    "kde_mean": "log-likelihood",
+    "kde_se": "SE",
+    "paper": "paper",
+    "n_jobs": "jobs",
+    "noise_spread": "noise spread",
+    "hellinger_all": "Hellinger (all)",
+    "hellinger_shoulders": "Hellinger (shoulders)",
+    "hellinger_wrists": "Hellinger (wrists)",
+    "diversity": "diversity",
+    "mode_tv": "mode TV",
+    "status": "status",
+}
+
+
+@dataclass
+class JobResult:
+    """One job folder of a sweep: the Table 1 row it scores and what became of it.
+
+    status: "ok" (a result), "failed" (the training script says why in `reason`) or "missing" (no usable
+    metrics.json; `reason` says what is wrong). metrics: the parsed metrics.json, None when unreadable.
+    """
+
+    folder: Path
+    row: str
+    status: str
+    reason: str
+    metrics: dict | None
+
+
+def read_overrides(folder: Path) -> list[str]:
+    """The job's override strings from `<folder>/.hydra/overrides.yaml` (a YAML list of strings)."""
+    path = folder / ".hydra" / "overrides.yaml"
+    try:
+        overrides = yaml.safe_load(path.read_text()) or []
+    except (OSError, yaml.YAMLError) as error:
+        raise ValueError(f"{path}: unreadable overrides ({error})") from error
+    if not isinstance(overrides, list) or not all(isinstance(o, str) for o in overrides):
+        raise ValueError(f"{path}: expected a YAML list of override strings, got {overrides!r}")
+    return overrides
+
+
+def row_from_overrides(overrides: list[str]) -> str:
+    """The Table 1 row a job scores, from its Hydra overrides (for metrics.json files without "row").
+
+    model=baseline|cgan|unrolled_cgan -> "Baseline" | "CGAN*" | "Unrolled-CGAN*"; model=proposed ->
+    "Proposed (F=<noise.F>)**" (noise.F defaults to 40); an unknown model -> its override string.
+    """
+    values = {}
+    for override in overrides:
+        key, sep, value = override.lstrip("+").partition("=")
+        if sep and not key.startswith("~"):
+            values[key] = value
+    model = values.get("model", DEFAULT_MODEL)
+    variating = values.get("noise") == "variating" or values.get("noise.kind") == "variating"
+    if model == "proposed" or (model == "unrolled_cgan" and variating):
+        return f"Proposed (F={values.get('noise.F', DEFAULT_F)})**"
+    if model in MODEL_ROWS:
+        return MODEL_ROWS[model]
+    return f"model={model}"
+
+
+def _failure_reason(metrics: dict) -> str:
+    parts = [str(p) for p in metrics.get("problems") or []]
+    if metrics.get("error"):
+        parts.append(str(metrics["error"]))
+    return "; ".join(parts) or "the training script marked the job failed without a reason"
+
+
+def read_job(folder: Path) -> JobResult:
+    """Read one job folder (see `JobResult`); never raises on a broken job, it is marked instead."""
+    folder = Path(folder)
+    path = folder / "metrics.json"
+    metrics, status, reason = None, "ok", ""
+    if not path.is_file():
+        status, reason = "missing", MISSING_METRICS
+    else:
+        try:
+            metrics = json.loads(path.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+            status, reason = "missing", f"unreadable {path}: {error}"
+        if metrics is not None and not isinstance(metrics, dict):
+            metrics, status, reason = None, "missing", f"{path}: not a JSON object"
+
+    row = (metrics or {}).get("row")
+    if not row:
+        try:
+            row = row_from_overrides(read_overrides(folder))
+        except ValueError as error:
+            row = folder.name
+            if status == "ok":
+                status, reason = "missing", f"{error}; and metrics.json names no row"
+    if metrics is None:
+        return JobResult(folder, str(row), status, reason, None)
+
+    if metrics.get("status") == "failed":
+        status, reason = "failed", _failure_reason(metrics)
+    elif metrics.get("status") != "ok":
+        status, reason = "failed", f"{path}: unknown status {metrics.get('status')!r}"
+    else:
+        test = metrics.get("test")
+        if not isinstance(test, dict) or not all(_is_number(test.get(k)) for k in ("kde_mean", "kde_se")):
+            status, reason = "missing", f"{path}: status ok but no numeric test.kde_mean and test.kde_se"
+    return JobResult(folder, str(row), status, reason, metrics)
+
+
+def _job_sort_key(folder: Path) -> tuple:
+    # Hydra names job folders "<job number>_<overrides>": order 2_ before 10_.
+    match = re.match(r"(\d+)_", folder.name)
+    return (str(folder.parent), int(match.group(1)) if match else -1, folder.name)
+
+
+def collect_jobs(*sweep_dirs: str | os.PathLike) -> list[JobResult]:
+    """Every job folder under `sweep_dirs` (a folder holding `.hydra/overrides.yaml`; a sweep dir may be a
+    job folder itself), in sweep order then job-number order. A folder listed twice is read once."""
+    jobs, seen = [], set()
+    for sweep_dir in map(Path, sweep_dirs):
+        if not sweep_dir.is_dir():
+            raise FileNotFoundError(f"sweep folder not found: {sweep_dir}")
+        folders = {p.parent.parent for p in sweep_dir.rglob("overrides.yaml") if p.parent.name == ".hydra"}
+        for folder in sorted(folders, key=_job_sort_key):
+            if folder.resolve() not in seen:
+                seen.add(folder.resolve())
+                jobs.append(read_job(folder))
+    return jobs
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def motion_measures(test: dict) -> dict[str, float]:
+    """The optional extra measures of a job's `test` metrics that are present, by column name."""
+    motion = test.get("motion") or {}
+    found = {}
+    for column, keys in MOTION_COLUMNS.items():
+        value = motion
+        for key in keys:
+            value = value.get(key) if isinstance(value, dict) else None
+        if _is_number(value):
+            found[column] = float(value)
+    return found
+
+
+def _mean(values: list[float]) -> float | None:
+    return float(np.mean(values)) if values else None
+
+
+def _row_status(jobs: list[JobResult]) -> str:
+    """A row's status: ok; ok (k of n jobs; reasons) when some of its jobs failed; else failed/missing: reasons."""
+    if not jobs:
+        return f"missing: {NO_JOB}"
+    bad = [j for j in jobs if j.status != "ok"]
+    notes = list(dict.fromkeys(f"{j.status}: {j.reason}" for j in bad))  # one line per distinct reason
+    n_ok = len(jobs) - len(bad)
+    if not bad:
+        return "ok"
+    if n_ok:
+        return f"ok ({n_ok} of {len(jobs)} jobs; " + "; ".join(notes) + ")"
+    if len(notes) == 1:
+        return notes[0]
+    first = "failed" if any(j.status == "failed" for j in bad) else "missing"
+    return f"{first}: " + "; ".join(notes)
+
+
+def _ground_truth_row(jobs: list[JobResult], columns: list[str]) -> dict:
+    """The real test data scored by the same protocol, from the first ok job (failed jobs of one corpus carry
+    the same numbers, so they are the fallback)."""
+    row = {c: None for c in columns} | {"row": "Ground Truth", "paper": PAPER_TABLE1["Ground Truth"]}
+    candidates = [j for j in jobs if j.status == "ok"] + [j for j in jobs if j.status == "failed"]
+    truths = [
+        j.metrics["ground_truth"]
+        for j in candidates
+        if isinstance((j.metrics or {}).get("ground_truth"), dict)
+        and _is_number(j.metrics["ground_truth"].get("kde_mean"))
+    ]
+    if not truths:
+        row["status"] = "missing: no job's metrics.json holds a ground_truth score"
+        return row
+    row["kde_mean"] = float(truths[0]["kde_mean"])
+    row["kde_se"] = float(truths[0]["kde_se"]) if _is_number(truths[0].get("kde_se")) else None
+    means = [float(t["kde_mean"]) for t in truths]
+    spread = max(means) - min(means)
+    row["status"] = "ok"
+    if spread > 1e-6 * max(1.0, abs(means[0])):
+        row["status"] = f"ok (jobs disagree: {min(means):.2f} to {max(means):.2f}; different corpora mixed?)"
+    return row
+
+
+def table_rows(jobs: list[JobResult]) -> list[dict]:
+    """One dict per Table 1 row: the rows of ROW_ORDER (all of them, a row with no job marked missing), then
+    rows the paper does not have, in the order their first job came.
+
+    Keys: row, kde_mean, kde_se, paper, n_jobs (ok jobs averaged), noise_spread, the motion measures present
+    in any job (see MOTION_COLUMNS), status. Numbers are means over the row's ok jobs (kde_se too: the mean
+    of the jobs' standard errors); None where a row has no ok job or the measure is absent.
+    """
+    present = {c for j in jobs if j.status == "ok" for c in motion_measures(j.metrics["test"])}
+    columns = BASE_COLUMNS + [c for c in MOTION_COLUMNS if c in present] + ["status"]
+
+    by_row: dict[str, list[JobResult]] = {}
+    for job in jobs:
+        by_row.setdefault(job.row, []).append(job)
+    names = ROW_ORDER + [name for name in by_row if name not in PAPER_TABLE1]
+
+    rows = []
+    for name in names:
+        if name == "Ground Truth":
+            rows.append(_ground_truth_row(jobs, columns))
+            continue
+        row_jobs = by_row.get(name, [])
+        ok_tests = [j.metrics["test"] for j in row_jobs if j.status == "ok"]
+        row = {c: None for c in columns}
+        row.update(row=name, paper=PAPER_TABLE1.get(name), n_jobs=len(ok_tests), status=_row_status(row_jobs))
+        row["kde_mean"] = _mean([float(t["kde_mean"]) for t in ok_tests])
+        row["kde_se"] = _mean([float(t["kde_se"]) for t in ok_tests])
+        row["noise_spread"] = _mean(
+            [float(t["noise_spread"]) for t in ok_tests if _is_number(t.get("noise_spread"))]
+        )
+        measures = [motion_measures(t) for t in ok_tests]
+        for column in columns:
+            if column in MOTION_COLUMNS:
+                row[column] = _mean([m[column] for m in measures if column in m])
+        rows.append(row)
+    return rows
+
+
+def _cell(value, column: str) -> str:
+    if value is None:
+        return ""
+    if column == "n_jobs":
+        return str(value)
+    if isinstance(value, float):
+        return f"{value:.2f}"
+    # a reason may hold newlines (a traceback) or pipes: keep the table one line a row
+    return " ".join(str(value).split()).replace("|", "\\|")
+
+
+def format_markdown(rows: list[dict]) -> str:
+    """The rows as a markdown table (numbers to 2 decimals), with a line saying what the numbers are."""
+    if not rows:
+        raise ValueError("no rows to format")
+    columns = list(rows[0])
+    lines = [
+        "| " + " | ".join(MARKDOWN_HEADERS.get(c, c) for c in columns) + " |",
+        "| " + " | ".join("---" for _ in columns) + " |",
+    ]
+    lines += ["| " + " | ".join(_cell(row.get(c), c) for c in columns) + " |" for row in rows]
+    lines += [
+        "",
+        "log-likelihood: KDE mean log-likelihood of the real test motion under the generated motion (nats per "
+        "frame; SE over the utterances, averaged over generation seeds and over a row's jobs). paper: Wu et al. "
+        "2021, Table 1, on the Takeuchi corpus; other corpora give other scales.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def format_csv(rows: list[dict]) -> str:
+    """The rows as CSV (full precision; empty cells where a value is absent)."""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows({k: ("" if v is None else v) for k, v in row.items()} for row in rows)
+    return buffer.getvalue()
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write through a temporary file in the same folder and a rename: a reader never sees half a file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_table(rows: list[dict], out_dir: str | os.PathLike) -> tuple[Path, Path]:
+    """Write `<out_dir>/table1.md` and `<out_dir>/table1.csv`; returns their paths."""
+    out_dir = Path(out_dir)
+    markdown_path, csv_path = out_dir / "table1.md", out_dir / "table1.csv"
+    write_text_atomic(markdown_path, format_markdown(rows))
+    write_text_atomic(csv_path, format_csv(rows))
+    return markdown_path, csv_path
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Collect, write, print. 0 when a table was written (missing jobs are in it), 2 when no job was found."""
+    parser = argparse.ArgumentParser(
+        prog="python -m gesture_lit.eval.table", description="Aggregate Hydra sweep folders into Table 1."
+    )
+    parser.add_argument("sweep_dirs", nargs="+", type=Path, help="sweep folders (or single run folders)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="where to write table1.md/.csv (default: the first sweep folder)",
+    )
+    args = parser.parse_args(argv)
+    try:
+        jobs = collect_jobs(*args.sweep_dirs)
+    except FileNotFoundError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    if not jobs:
+        folders = ", ".join(str(d) for d in args.sweep_dirs)
+        print(
+            f"error: no job folder (a folder holding .hydra/overrides.yaml) under {folders}", file=sys.stderr
+        )
+        return 2
+    rows = table_rows(jobs)
+    markdown_path, csv_path = write_table(rows, args.out or args.sweep_dirs[0])
+    print(format_markdown(rows))
+    print(f"{len(jobs)} jobs read; wrote {markdown_path} and {csv_path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

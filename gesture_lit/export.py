@@ -1,0 +1,334 @@
+"""Generated joint positions -> a full-skeleton BVH file, by inverse kinematics on a template skeleton.
+
+A model generates world positions of a few joints (by default the 11 of ``UPPER_BODY_JOINTS``), computed as
+forward kinematics with every translation channel ignored: each node at its OFFSET from its parent, the root
+fixed at its OFFSET. ``positions_to_bvh`` finds rotation channels for a template skeleton (any corpus BVH
+file) such that the same FK (``translation_channels=False``) reproduces those positions, and keeps the
+template's whole hierarchy and channel layout so that Blender and other viewers open the result.
+
+Method. Call a node *active* when it has the three rotation channels and a generated node below it. Each
+active node N aims at its *nearest generated descendants* D (those reached from N without passing through
+another generated node). In N's frame, the rest vector from N to D is the sum of the OFFSETs on the path,
+turned by the current rotations of any active nodes in between; the wanted vector is t_D - p_N (target
+minus N's solved position) in N's parent's frame. N's local rotation is then
+
+- with one target: the minimal-twist "swing" that turns the rest vector onto the wanted one (the twist
+  about the bone cannot be seen in positions; the child's own swing absorbs it);
+- with several targets (Spine1 -> Neck, LeftShoulder -> LeftArm, RightShoulder -> RightArm): the rotation
+  that best aligns all rest vectors with the wanted ones in the least-squares sense (Kabsch, by SVD), which
+  also fixes the twist (the chest's yaw).
+
+Nodes are solved from the root outwards, vectorized over frames. When an active node lies strictly between
+a node and its targets (the clavicles between Spine1 and the arms, CMU's Neck1 between Neck and Head), the
+two depend on each other, so the whole sweep is repeated (block coordinate descent on the position error;
+for a chain it is cyclic-coordinate-descent IK) until the error stops falling. Otherwise one sweep is exact.
+
+Everything else is at rest: rotation channels of nodes with no generated node below them (legs, fingers,
+the hands' own rotation, ...) are 0. Position channels: the root's hold the template's first-frame values
+(the character stands where the recording put it; FK with translation channels then differs from the
+generated positions by the constant shift first-frame root position - root OFFSET), other nodes' hold their
+OFFSET components (readers that let position channels replace OFFSETs, as Blender does, then see the rest
+skeleton). Bone lengths are the template's: generated positions whose bone lengths differ cannot be hit
+exactly; ``export_bvh`` reports the error that remains.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from gesture_lit.data.bvh import POSITION_CHANNELS, ROTATION_CHANNELS, Bvh, BvhJoint, load_bvh, save_bvh
+from gesture_lit.data.synthetic import UPPER_BODY_JOINTS
+
+_AXIS = {"X": 0, "Y": 1, "Z": 2}
+_LOCK_COS = 1e-8  # |cos(middle angle)| below this: gimbal lock, the first and last angles merge
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Rotations
+
+
+def euler_to_matrix(angles: np.ndarray, order: str) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of Euler angles (..., 3) in degrees, composed as BVH does:
+    order "ZXY" means R = Rz(angles[..., 0]) @ Rx(angles[..., 1]) @ Ry(angles[..., 2]) (column vectors)."""
+    axes = _parse_order(order)
+    angles = np.deg2rad(np.asarray(angles, dtype=np.float64))
+    result = np.broadcast_to(np.eye(3), angles.shape[:-1] + (3, 3)).copy()
+    for n, axis in enumerate(axes):
+        i, j = (axis + 1) % 3, (axis + 2) % 3  # the plane the rotation mixes, right-handed
+        cos, sin = np.cos(angles[..., n]), np.sin(angles[..., n])
+        single = np.zeros_like(result)
+        single[..., axis, axis] = 1.0
+        single[..., i, i], single[..., i, j] = cos, -sin
+        single[..., j, i], single[..., j, j] = sin, cos
+        result = result @ single
+    return result
+
+
+def matrix_to_euler(rotations: np.ndarray, order: str) -> np.ndarray:
+    """Euler angles (..., 3) in degrees, in (-180, 180], with euler_to_matrix(angles, order) == rotations.
+
+    rotations: (..., 3, 3) rotation matrices. order: the three axes in the order the BVH channels list
+    them ("XYZ", "ZXY", "ZYX", ...). The middle angle is in [-90, 90]. At gimbal lock (middle angle +-90)
+    the first and last rotations are about the same axis; the last angle is then set to 0.
+    """
+    first, middle, last = _parse_order(order)
+    R = np.asarray(rotations, dtype=np.float64)
+    if R.shape[-2:] != (3, 3):
+        raise ValueError(f"rotations have shape {R.shape}, expected (..., 3, 3)")
+    # For R = R_first(a) R_middle(b) R_last(c): R[first, last] = sign sin b, where sign is +1 for a cyclic
+    # order (XYZ, YZX, ZXY) and -1 otherwise; the other entries below follow from writing out the product.
+    sign = 1.0 if (middle - first) % 3 == 1 else -1.0
+    sin_b = sign * R[..., first, last]
+    cos_b = np.hypot(R[..., first, first], R[..., first, middle])
+    b = np.arctan2(sin_b, cos_b)
+    a = np.arctan2(-sign * R[..., middle, last], R[..., last, last])
+    c = np.arctan2(-sign * R[..., first, middle], R[..., first, first])
+    locked = cos_b < _LOCK_COS
+    if np.any(locked):
+        a = np.where(locked, np.arctan2(sign * R[..., last, middle], R[..., middle, middle]), a)
+        c = np.where(locked, 0.0, c)
+    return np.rad2deg(np.stack([a, b, c], axis=-1))
+
+
+def _parse_order(order: str) -> tuple[int, int, int]:
+    if not (isinstance(order, str) and sorted(order.upper()) == ["X", "Y", "Z"]):
+        raise ValueError(f"rotation order must be a permutation of 'XYZ' (e.g. 'ZXY'), got {order!r}")
+    return tuple(_AXIS[c] for c in order.upper())
+
+
+def _unit(v: np.ndarray, eps: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
+    """v / |v| along the last axis, and a mask of the vectors shorter than eps (returned as 0)."""
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    short = norm[..., 0] < eps
+    return np.where(norm < eps, 0.0, v / np.maximum(norm, eps)), short
+
+
+def _swing(rest: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+    """The smallest rotation turning the direction of ``rest`` onto that of ``wanted``: (T, 3) each ->
+    (T, 3, 3). The identity where either vector is (nearly) zero; a half turn about an axis
+    perpendicular to ``rest`` where they are opposite."""
+    a, a_short = _unit(rest)
+    b, b_short = _unit(wanted)
+    k = np.cross(a, b)  # sin(angle) * axis
+    c = np.einsum("ti,ti->t", a, b)  # cos(angle)
+    K = np.zeros(k.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -k[..., 2], k[..., 1], -k[..., 0]
+    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = k[..., 2], -k[..., 1], k[..., 0]
+    opposite = c < -1.0 + 1e-12
+    # Rodrigues' formula with sin and 1 - cos folded in: R = I + K + K^2 (1 - c) / sin^2 = I + K + K^2 / (1 + c)
+    scale = 1.0 / np.where(opposite, 1.0, 1.0 + c)
+    R = np.eye(3) + K + (K @ K) * scale[:, None, None]
+    if np.any(opposite):
+        # Half turn about p perpendicular to a: R = 2 p p^T - I.
+        helper = np.eye(3)[np.argmin(np.abs(a), axis=-1)]
+        p, _ = _unit(np.cross(a, helper))
+        half_turn = 2.0 * p[:, :, None] * p[:, None, :] - np.eye(3)
+        R = np.where(opposite[:, None, None], half_turn, R)
+    return np.where((a_short | b_short)[:, None, None], np.eye(3), R)
+
+
+def _best_rotation(rest: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+    """The rotation R minimizing sum_k |R rest_k - wanted_k|^2 (Kabsch): (T, K, 3) each -> (T, 3, 3).
+
+    Where the rest vectors are (nearly) collinear the problem does not fix the twist: there the swing of
+    the longest rest vector is used instead.
+    """
+    H = np.einsum("tki,tkj->tij", rest, wanted)
+    U, S, Vt = np.linalg.svd(H)
+    V = np.swapaxes(Vt, -1, -2)
+    d = np.sign(np.linalg.det(V @ np.swapaxes(U, -1, -2)))
+    d = np.where(d == 0, 1.0, d)
+    R = (V * np.stack([np.ones_like(d), np.ones_like(d), d], axis=-1)[:, None, :]) @ np.swapaxes(U, -1, -2)
+    degenerate = S[:, 1] <= 1e-9 * np.maximum(S[:, 0], 1e-300)
+    if np.any(degenerate):
+        longest = np.argmax(np.linalg.norm(rest, axis=-1), axis=-1)
+        frames = np.arange(len(rest))
+        R = np.where(
+            degenerate[:, None, None], _swing(rest[frames, longest], wanted[frames, longest]), R
+        )
+    return R
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Inverse kinematics
+
+
+def _rotation_order(joint: BvhJoint) -> str | None:
+    """The joint's rotation channels as an order string ("ZXY"), or None unless it has all three."""
+    order = "".join(c[0] for c in joint.channels if c in ROTATION_CHANNELS)
+    return order if sorted(order) == ["X", "Y", "Z"] else None
+
+
+def _as_frames(positions: np.ndarray, n_joints: int) -> np.ndarray:
+    """(T, 3 J) or (T, J, 3) -> (T, J, 3) float64, checked."""
+    positions = np.asarray(positions, dtype=np.float64)
+    if positions.ndim == 2 and positions.shape[1] == 3 * n_joints:
+        positions = positions.reshape(len(positions), n_joints, 3)
+    if positions.ndim != 3 or positions.shape[1:] != (n_joints, 3) or len(positions) == 0:
+        raise ValueError(
+            f"positions have shape {positions.shape}, expected (T, {3 * n_joints}) or (T, {n_joints}, 3) "
+            f"with T >= 1 for {n_joints} joints"
+        )
+    if not np.all(np.isfinite(positions)):
+        frame = int(np.argwhere(~np.isfinite(positions))[0, 0])
+        raise ValueError(f"positions are not all finite (first bad value in frame {frame})")
+    return positions
+
+
+def positions_to_bvh(
+    positions: np.ndarray,
+    template: Bvh,
+    joint_names: Sequence[str] = UPPER_BODY_JOINTS,
+    fps: float = 20.0,
+    max_sweeps: int = 100,
+) -> Bvh:
+    """A BVH motion of ``template``'s skeleton whose FK (translation_channels=False) reproduces
+    ``positions`` as closely as the template's bone lengths allow (method in the module docstring).
+
+    positions: (T, 3 J) joint-major (x, y, z per joint) or (T, J, 3) world positions in the template's
+        file units, of the nodes ``joint_names`` (End Sites by their "<parent>_End" names).
+    template: any Bvh holding those nodes; its hierarchy, OFFSETs and channel layout are kept.
+    fps: frame rate of ``positions``; the result has frame_time 1 / fps.
+    max_sweeps: bound on the root-to-leaves sweeps where the solve iterates (see the module docstring).
+    Returns an in-memory Bvh (path None) with T frames.
+    """
+    joint_names = list(joint_names)
+    if len(set(joint_names)) != len(joint_names):
+        raise ValueError(f"joint_names has repeated names: {joint_names}")
+    if not (np.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be a positive number, got {fps}")
+    generated = template.index(joint_names)
+    targets = _as_frames(positions, len(joint_names))
+    joints = template.joints
+    n_frames, n_nodes = len(targets), len(joints)
+
+    target_of = {int(node): targets[:, k] for k, node in enumerate(generated)}
+    children: list[list[int]] = [[] for _ in joints]
+    for i, joint in enumerate(joints):
+        if joint.parent >= 0:
+            children[joint.parent].append(i)
+    generated_below = np.zeros(n_nodes, dtype=bool)
+    relevant = np.zeros(n_nodes, dtype=bool)  # generated, or an ancestor of a generated node
+    for i in reversed(range(n_nodes)):
+        relevant[i] = i in target_of or any(relevant[c] for c in children[i])
+        generated_below[i] = any(relevant[c] for c in children[i])
+    orders = [_rotation_order(j) for j in joints]
+    active = [generated_below[i] and orders[i] is not None for i in range(n_nodes)]
+
+    # For each active node, the paths (node list after it, ending at the target) to its nearest targets.
+    paths: dict[int, list[list[int]]] = {}
+    for i in range(n_nodes):
+        if active[i]:
+            found, stack = [], [[c] for c in reversed(children[i]) if relevant[c]]
+            while stack:
+                path = stack.pop()
+                if path[-1] in target_of:
+                    found.append(path)
+                else:
+                    stack += [path + [c] for c in reversed(children[path[-1]]) if relevant[c]]
+            paths[i] = found
+    # Iterate only where an active node sits strictly between a node and one of its targets.
+    coupled = any(active[n] for found in paths.values() for path in found for n in path[:-1])
+
+    local = {i: np.broadcast_to(np.eye(3), (n_frames, 3, 3)) for i in paths}
+    identity = np.broadcast_to(np.eye(3), (n_frames, 3, 3))
+    previous_error = np.inf
+    for _ in range(max_sweeps if coupled else 1):
+        world_rotation: dict[int, np.ndarray] = {}
+        world_position: dict[int, np.ndarray] = {}
+        for i, joint in enumerate(joints):
+            if not relevant[i]:
+                continue
+            parent_rotation = world_rotation[joint.parent] if joint.parent >= 0 else identity
+            position = parent_rotation @ joint.offset
+            if joint.parent >= 0:
+                position = position + world_position[joint.parent]
+            world_position[i] = position
+            if i in paths:
+                rest = np.stack([_rest_vector(path, joints, local, n_frames) for path in paths[i]], axis=1)
+                wanted = np.stack([target_of[path[-1]] - position for path in paths[i]], axis=1)
+                wanted = np.einsum("tji,tkj->tki", parent_rotation, wanted)  # into the parent's frame
+                local[i] = _swing(rest[:, 0], wanted[:, 0]) if rest.shape[1] == 1 else _best_rotation(rest, wanted)
+            world_rotation[i] = parent_rotation @ local[i] if i in local else parent_rotation
+        error = max(float(np.max(np.linalg.norm(world_position[n] - t, axis=-1))) for n, t in target_of.items())
+        if not previous_error - error > 1e-12 * (1.0 + error):
+            break
+        previous_error = error
+
+    motion = np.zeros((n_frames, sum(len(j.channels) for j in joints)))
+    column = 0
+    for i, joint in enumerate(joints):
+        angles = None
+        if i in local:
+            angles = np.unwrap(matrix_to_euler(local[i], orders[i]), axis=0, period=360.0)
+        rotation_index = 0
+        for name in joint.channels:
+            if name in POSITION_CHANNELS:
+                if joint.parent < 0 and template.n_frames > 0:
+                    motion[:, column] = template.motion[0, column]
+                else:
+                    motion[:, column] = joint.offset[_AXIS[name[0]]]
+            elif angles is not None:
+                motion[:, column] = angles[:, rotation_index]
+                rotation_index += 1
+            column += 1
+    copied = [BvhJoint(j.name, j.parent, j.offset.copy(), list(j.channels), j.end_site) for j in joints]
+    return Bvh(copied, 1.0 / fps, motion)
+
+
+def _rest_vector(path: list[int], joints: list[BvhJoint], local: dict, n_frames: int) -> np.ndarray:
+    """The vector (T, 3) from a node to path[-1] in the node's own frame: the OFFSETs along the path,
+    turned by the current local rotations of the nodes in between."""
+    vector = np.broadcast_to(joints[path[-1]].offset, (n_frames, 3))
+    for node in reversed(path[:-1]):
+        if node in local:
+            vector = np.einsum("tij,tj->ti", local[node], vector)
+        vector = vector + joints[node].offset
+    return vector
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Files
+
+
+def position_error(bvh: Bvh, positions: np.ndarray, joint_names: Sequence[str] = UPPER_BODY_JOINTS) -> dict:
+    """How far FK (translation_channels=False) of ``bvh`` is from ``positions`` (T, 3 J) or (T, J, 3).
+
+    Returns {"max_error", "mean_error"} (Euclidean distance per joint and frame, file units) and
+    "worst_joint" (the name of the joint with the largest error).
+    """
+    joint_names = list(joint_names)
+    targets = _as_frames(positions, len(joint_names))
+    if bvh.n_frames != len(targets):
+        raise ValueError(f"{bvh.path or '<in-memory BVH>'}: {bvh.n_frames} frames, positions have {len(targets)}")
+    reached = bvh.positions(translation_channels=False)[:, bvh.index(joint_names)]
+    distance = np.linalg.norm(reached - targets, axis=-1)  # (T, J)
+    worst = np.unravel_index(np.argmax(distance), distance.shape)[1]
+    return {
+        "max_error": float(distance.max()),
+        "mean_error": float(distance.mean()),
+        "worst_joint": joint_names[worst],
+    }
+
+
+def export_bvh(
+    path,
+    positions: np.ndarray,
+    template: Bvh,
+    joint_names: Sequence[str] = UPPER_BODY_JOINTS,
+    fps: float = 20.0,
+    precision: int = 6,
+) -> dict:
+    """Write ``positions_to_bvh(positions, template, joint_names, fps)`` to ``path`` (atomically, via
+    save_bvh with ``precision`` decimals) and return the position error of the file as re-read
+    (``position_error``: max_error, mean_error in file units, worst_joint)."""
+    path = Path(path)
+    try:
+        bvh = positions_to_bvh(positions, template, joint_names, fps)
+    except ValueError as error:
+        raise ValueError(f"{path}: cannot export: {error}") from None
+    save_bvh(path, bvh, precision=precision)
+    return position_error(load_bvh(path), positions, joint_names)

@@ -1,0 +1,302 @@
+"""Table 1 aggregation (gesture_lit.eval.table) and the sweep script (sweeps/table1.py), on fake job folders."""
+
+import csv
+import importlib.util
+import json
+import subprocess
+import sys
+
+import pytest
+from conftest import REPO_ROOT
+
+from gesture_lit.eval import table
+from gesture_lit.eval.table import PAPER_TABLE1, ROW_ORDER, collect_jobs, table_rows, write_table
+
+GROUND_TRUTH = {"kde_mean": -17.5, "kde_se": 0.16}
+
+
+def metrics_for(row, kde_mean, kde_se=1.0, noise_spread=0.1, status="ok", motion=None, **extra):
+    test = {
+        "kde_mean": kde_mean,
+        "kde_se": kde_se,
+        "noise_spread": noise_spread,
+        "mse": 1.0,
+        "n_sequences": 4,
+    }
+    if motion is not None:
+        test["motion"] = motion
+    metrics = {
+        "status": status,
+        "problems": [],
+        "model": "GanModule",
+        "seed": 0,
+        "iterations": 4,
+        "test": test,
+    }
+    metrics["ground_truth"] = dict(GROUND_TRUTH)
+    if row is not None:
+        metrics["row"] = row
+    metrics.update(extra)
+    return metrics
+
+
+def write_job(sweep_dir, number, overrides, metrics=None):
+    """A job folder as Hydra lays it out: <sweep>/<n>_<overrides>/.hydra/overrides.yaml (+ metrics.json)."""
+    folder = sweep_dir / f"{number}_{','.join(overrides)}"
+    (folder / ".hydra").mkdir(parents=True)
+    (folder / ".hydra" / "overrides.yaml").write_text("".join(f"- {o}\n" for o in overrides))
+    if metrics is not None:
+        (folder / "metrics.json").write_text(json.dumps(metrics))
+    return folder
+
+
+def row_by_name(rows):
+    return {r["row"]: r for r in rows}
+
+
+@pytest.fixture
+def full_sweep(tmp_path):
+    """Both Table 1 sweeps, every job ok; two seeds of CGAN*."""
+    models, proposed = tmp_path / "models", tmp_path / "proposed"
+    write_job(models, 0, ["model=baseline", "seed=0"], metrics_for("Baseline", -300.0, 2.0, 0.0))
+    write_job(models, 1, ["model=cgan", "seed=0"], metrics_for("CGAN*", -200.0, 4.0, 0.2))
+    write_job(models, 2, ["model=cgan", "seed=1"], metrics_for("CGAN*", -100.0, 6.0, 0.4))
+    write_job(models, 3, ["model=unrolled_cgan", "seed=0"], metrics_for("Unrolled-CGAN*", -90.0))
+    for number, F in enumerate([20, 30, 40, 50, 60]):
+        overrides = ["model=proposed", "noise=variating", f"noise.F={F}"]
+        write_job(proposed, number, overrides, metrics_for(f"Proposed (F={F})**", -50.0 - F))
+    return models, proposed
+
+
+def test_rows_follow_the_paper_order_with_paper_values_and_seeds_averaged(full_sweep):
+    rows = table_rows(collect_jobs(*full_sweep))
+    assert [r["row"] for r in rows] == ROW_ORDER
+    assert [r["paper"] for r in rows] == list(PAPER_TABLE1.values())
+    assert all(r["status"] == "ok" for r in rows)
+    named = row_by_name(rows)
+    assert named["CGAN*"]["kde_mean"] == pytest.approx(-150.0)
+    assert named["CGAN*"]["kde_se"] == pytest.approx(5.0)
+    assert named["CGAN*"]["noise_spread"] == pytest.approx(0.3)
+    assert named["CGAN*"]["n_jobs"] == 2
+    assert named["Baseline"]["kde_mean"] == -300.0 and named["Baseline"]["n_jobs"] == 1
+    assert named["Proposed (F=60)**"]["kde_mean"] == -110.0
+    assert named["Ground Truth"]["kde_mean"] == GROUND_TRUTH["kde_mean"]
+    assert named["Ground Truth"]["kde_se"] == GROUND_TRUTH["kde_se"]
+
+
+def test_missing_and_failed_jobs_are_marked_and_the_other_rows_keep_their_numbers(full_sweep):
+    models, _ = full_sweep
+    write_job(models, 4, ["model=unrolled_cgan", "seed=1"])  # killed before metrics.json
+    # the baseline's only job crashed; one of the proposed jobs collapsed
+    (models / "0_model=baseline,seed=0" / "metrics.json").write_text(
+        json.dumps(
+            {"status": "failed", "problems": [], "error": "RuntimeError: out of memory", "row": "Baseline"}
+        )
+    )
+    collapsed = metrics_for(
+        "Proposed (F=20)**", -60.0, status="failed", problems=["mode collapse: G ignores z"]
+    )
+    (full_sweep[1] / "0_model=proposed,noise=variating,noise.F=20" / "metrics.json").write_text(
+        json.dumps(collapsed)
+    )
+
+    jobs = collect_jobs(*full_sweep)
+    assert len(jobs) == 10
+    assert {j.status for j in jobs} == {"ok", "failed", "missing"}
+    named = row_by_name(table_rows(jobs))
+    assert list(named) == ROW_ORDER
+
+    assert named["Baseline"]["status"] == "failed: RuntimeError: out of memory"
+    assert named["Baseline"]["kde_mean"] is None and named["Baseline"]["n_jobs"] == 0
+    assert named["Proposed (F=20)**"]["status"] == "failed: mode collapse: G ignores z"
+    assert named["Proposed (F=20)**"]["kde_mean"] is None
+    # the unrolled row keeps its surviving seed and says one job is missing
+    unrolled = named["Unrolled-CGAN*"]
+    assert unrolled["kde_mean"] == -90.0 and unrolled["n_jobs"] == 1
+    assert unrolled["status"].startswith("ok (1 of 2 jobs")
+    assert table.MISSING_METRICS in unrolled["status"]
+    # untouched rows
+    assert named["CGAN*"]["kde_mean"] == pytest.approx(-150.0) and named["CGAN*"]["status"] == "ok"
+    assert named["Proposed (F=40)**"]["kde_mean"] == -90.0
+    assert named["Ground Truth"]["kde_mean"] == GROUND_TRUTH["kde_mean"]
+
+
+def test_a_row_whose_only_job_was_killed_is_missing_with_the_reason(tmp_path):
+    write_job(tmp_path, 0, ["model=cgan"], metrics_for(None, -10.0))
+    write_job(tmp_path, 1, ["model=baseline"])
+    (tmp_path / "2_model=proposed").mkdir()
+    write_job(tmp_path, 3, ["model=unrolled_cgan"])
+    (tmp_path / "3_model=unrolled_cgan" / "metrics.json").write_text('{"status": "ok", "te')  # truncated
+    named = row_by_name(table_rows(collect_jobs(tmp_path)))
+    assert named["Baseline"]["status"] == f"missing: {table.MISSING_METRICS}"
+    assert named["Unrolled-CGAN*"]["status"].startswith("missing: unreadable")
+    assert "metrics.json" in named["Unrolled-CGAN*"]["status"]
+    # a row no job scores is still listed
+    assert named["Proposed (F=50)**"]["status"] == f"missing: {table.NO_JOB}"
+    assert named["CGAN*"]["kde_mean"] == -10.0
+
+
+@pytest.mark.parametrize(
+    "overrides, row",
+    [
+        (["model=cgan", "seed=3"], "CGAN*"),
+        (["model=baseline"], "Baseline"),
+        (["model=unrolled_cgan"], "Unrolled-CGAN*"),
+        (["model=proposed", "noise=variating", "noise.F=30"], "Proposed (F=30)**"),
+        (["model=proposed"], "Proposed (F=40)**"),
+        (["model=unrolled_cgan", "noise=variating", "noise.F=50"], "Proposed (F=50)**"),
+        (["experiment=tiny"], "Unrolled-CGAN*"),  # train.yaml's default model
+        (["model=my_gan"], "model=my_gan"),
+    ],
+)
+def test_the_row_is_derived_from_the_overrides_when_metrics_lacks_it(tmp_path, overrides, row):
+    write_job(tmp_path, 0, overrides, metrics_for(None, -42.0))
+    (job,) = collect_jobs(tmp_path)
+    assert job.row == row and job.status == "ok"
+    named = row_by_name(table_rows([job]))
+    assert named[row]["kde_mean"] == -42.0
+    assert named[row]["paper"] == PAPER_TABLE1.get(row)
+
+
+def test_unknown_rows_come_after_the_paper_rows(tmp_path):
+    write_job(tmp_path, 0, ["model=my_gan"], metrics_for(None, -1.0))
+    write_job(tmp_path, 1, ["model=cgan"], metrics_for(None, -2.0))
+    rows = table_rows(collect_jobs(tmp_path))
+    assert [r["row"] for r in rows] == ROW_ORDER + ["model=my_gan"]
+
+
+def test_motion_measures_are_averaged_when_present(tmp_path):
+    motion = {"hellinger": {"all": 0.2, "shoulders": 0.1, "wrists": 0.3}, "diversity": 1.0, "mode_tv": 0.5}
+    write_job(tmp_path, 0, ["model=cgan", "seed=0"], metrics_for("CGAN*", -1.0, motion=motion))
+    motion_b = {"hellinger": {"all": 0.4, "shoulders": 0.3, "wrists": 0.5}, "diversity": 3.0}
+    write_job(tmp_path, 1, ["model=cgan", "seed=1"], metrics_for("CGAN*", -1.0, motion=motion_b))
+    write_job(tmp_path, 2, ["model=baseline"], metrics_for("Baseline", -1.0))
+    named = row_by_name(table_rows(collect_jobs(tmp_path)))
+    cgan = named["CGAN*"]
+    assert cgan["hellinger_all"] == pytest.approx(0.3)
+    assert cgan["hellinger_wrists"] == pytest.approx(0.4)
+    assert cgan["diversity"] == pytest.approx(2.0)
+    assert cgan["mode_tv"] == pytest.approx(0.5)  # only the job that has it
+    assert named["Baseline"]["hellinger_all"] is None  # the column exists in every row
+
+
+def test_markdown_and_csv_hold_every_row(full_sweep, tmp_path):
+    models, _ = full_sweep
+    write_job(models, 4, ["model=unrolled_cgan", "seed=1"])
+    (models / "0_model=baseline,seed=0" / "metrics.json").write_text(
+        json.dumps({"status": "failed", "problems": ["a | b\nc"], "row": "Baseline"})
+    )
+    rows = table_rows(collect_jobs(*full_sweep))
+    markdown_path, csv_path = write_table(rows, tmp_path / "out")
+    markdown = markdown_path.read_text()
+    table_lines = [line for line in markdown.splitlines() if line.startswith("| ")][2:]
+    assert len(table_lines) == len(ROW_ORDER)
+    for line, name in zip(table_lines, ROW_ORDER):
+        assert line.startswith(f"| {name} |")
+    assert "| CGAN* | -150.00 | 5.00 | -245.67 | 2 | 0.30 | ok |" in markdown
+    assert "failed: a \\| b c" in markdown  # a reason never breaks the table
+    with open(csv_path, newline="") as f:
+        records = list(csv.DictReader(f))
+    assert [r["row"] for r in records] == ROW_ORDER
+    assert float(records[ROW_ORDER.index("CGAN*")]["kde_mean"]) == -150.0
+    assert records[ROW_ORDER.index("Baseline")]["kde_mean"] == ""
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "table1.csv",
+        "table1.md",
+    ]  # no temp files
+
+
+def test_main_writes_into_the_first_sweep_dir_and_exits_0_with_missing_jobs(full_sweep, capsys):
+    models, proposed = full_sweep
+    write_job(models, 4, ["model=unrolled_cgan", "seed=1"])
+    assert table.main([str(models), str(proposed)]) == 0
+    assert (models / "table1.md").is_file() and (models / "table1.csv").is_file()
+    printed = capsys.readouterr().out
+    assert all(f"| {name} |" in printed for name in ROW_ORDER)
+    assert "10 jobs read" in printed
+
+
+def test_main_exits_2_when_no_job_is_found(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    assert table.main([str(tmp_path / "empty")]) == 2
+    assert "no job folder" in capsys.readouterr().err
+    assert table.main([str(tmp_path / "absent")]) == 2
+    assert "absent" in capsys.readouterr().err
+    assert not list(tmp_path.rglob("table1.*"))
+
+
+# ---- sweeps/table1.py ------------------------------------------------------------------------------------
+
+
+def load_sweep_script():
+    spec = importlib.util.spec_from_file_location("table1_script", REPO_ROOT / "sweeps" / "table1.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_sweep_script_dry_run_prints_both_sweeps_with_the_overrides(tmp_path):
+    out = tmp_path / "t1"
+    command = [
+        sys.executable,
+        "sweeps/table1.py",
+        "--dry-run",
+        "--out",
+        str(out),
+        "experiment=tiny",
+        "seed=3",
+    ]
+    result = subprocess.run(command, cwd=REPO_ROOT, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    sweeps = [line.split() for line in result.stdout.splitlines() if " train.py -m " in line]
+    assert len(sweeps) == 2
+    first, second = sweeps
+    assert first[1:4] == ["train.py", "-m", "model=baseline,cgan,unrolled_cgan"]
+    assert second[1:6] == ["train.py", "-m", "model=proposed", "noise=variating", "noise.F=20,30,40,50,60"]
+    for words, name in ((first, "models"), (second, "proposed")):
+        assert "experiment=tiny" in words and "seed=3" in words and "seed=0" not in words
+        assert f"hydra.sweep.dir={out / name}" in words
+    assert not out.exists()  # nothing ran
+
+
+def test_sweep_script_defaults_seed_and_rejects_overrides_it_sets(tmp_path, capsys):
+    script = load_sweep_script()
+    commands = script.sweep_commands(tmp_path, ["trainer=gpu"])
+    assert all(cmd[-2:] == ["seed=0", f"hydra.sweep.dir={tmp_path / name}"] for name, _, cmd in commands)
+    assert script.hydra_value(tmp_path / "a,b") == f"'{tmp_path / 'a,b'}'"  # a comma would make a sweep
+    with pytest.raises(SystemExit) as exit_info:
+        script.main(["--dry-run", "model=cgan"])
+    assert exit_info.value.code == 2
+    assert "model=cgan" in capsys.readouterr().err
+
+
+def fake_train(returncode, write):
+    """A stand-in for subprocess.run of train.py -m: writes one job per sweep into its hydra.sweep.dir."""
+
+    def run(command, cwd):
+        sweep_dir = REPO_ROOT / command[-1].partition("=")[2]
+        if write:
+            name = "unrolled" if "model=baseline,cgan,unrolled_cgan" in command else "proposed"
+            row = "Unrolled-CGAN*" if name == "unrolled" else "Proposed (F=40)**"
+            write_job(sweep_dir, 0, [f"model={name}"], metrics_for(row, -5.0))
+        return subprocess.CompletedProcess(command, returncode)
+
+    return run
+
+
+def test_sweep_script_aggregates_both_sweeps(tmp_path, monkeypatch, capsys):
+    script = load_sweep_script()
+    monkeypatch.setattr(script.subprocess, "run", fake_train(returncode=1, write=True))  # a job failed
+    assert script.main(["--out", str(tmp_path), "experiment=tiny"]) == 0
+    named = {r["row"]: r for r in csv.DictReader(open(tmp_path / "table1.csv", newline=""))}
+    assert float(named["Unrolled-CGAN*"]["kde_mean"]) == -5.0
+    assert float(named["Proposed (F=40)**"]["kde_mean"]) == -5.0
+    assert named["CGAN*"]["status"].startswith("missing")
+    assert "total wall time" in capsys.readouterr().out
+
+
+def test_sweep_script_fails_when_a_sweep_cannot_run(tmp_path, monkeypatch):
+    script = load_sweep_script()
+    monkeypatch.setattr(script.subprocess, "run", fake_train(returncode=1, write=False))
+    assert script.main(["--out", str(tmp_path), "modle=cgan"]) == 1
+    assert not (tmp_path / "table1.md").exists()
