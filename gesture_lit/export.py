@@ -146,9 +146,65 @@ def _best_rotation(rest: np.ndarray, wanted: np.ndarray) -> np.ndarray:
     if np.any(degenerate):
         longest = np.argmax(np.linalg.norm(rest, axis=-1), axis=-1)
         frames = np.arange(len(rest))
-        R = np.where(
-            degenerate[:, None, None], _swing(rest[frames, longest], wanted[frames, longest]), R
-        )
+        R = np.where(degenerate[:, None, None], _swing(rest[frames, longest], wanted[frames, longest]), R)
+    return R
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Inverse kinematics
+
+
+def _rodrigues(rotation_vectors: np.ndarray) -> np.ndarray:
+    """Rotation matrices (T, 3, 3) of rotation vectors (T, 3) (axis times angle in radians)."""
+    angle = np.linalg.norm(rotation_vectors, axis=-1)
+    small = angle < 1e-12
+    axis = rotation_vectors / np.where(small, 1.0, angle)[:, None]
+    K = np.zeros(rotation_vectors.shape[:-1] + (3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = axis[:, 2], -axis[:, 1], axis[:, 0]
+    sin, one_minus_cos = np.sin(angle)[:, None, None], (1.0 - np.cos(angle))[:, None, None]
+    return np.eye(3) + sin * K + one_minus_cos * (K @ K)
+
+
+def _refine_with_free_joints(
+    R: np.ndarray,
+    rigid_rest: np.ndarray,
+    rigid_wanted: np.ndarray,
+    free_rest: np.ndarray,
+    free_wanted: np.ndarray,
+    free_length: np.ndarray,
+    iterations: int = 30,
+) -> np.ndarray:
+    """Refine rotations R (T, 3, 3) by damped Gauss-Newton on
+
+        sum_k |R rigid_rest_k - rigid_wanted_k|^2 + sum_m (|R free_rest_m - free_wanted_m| - free_length_m)^2
+
+    rigid_*: (T, K, 3), targets reached through nodes at fixed rotations; free_*: (T, M, 3) and (T, M),
+    targets behind a rotating node at free_rest from this one, free_length from that node to the target:
+    the rotating node can reach the target exactly where the distance matches. Steps are rotations
+    exp(delta) applied on the left; the small damping picks the least-change step where the terms leave
+    directions free (a chain's twist).
+    """
+    for _ in range(iterations):
+        y = np.einsum("tij,tkj->tki", R, rigid_rest)
+        residual = y - rigid_wanted
+        # A rigid term's Jacobian is -[y]x: J^T J = |y|^2 I - y y^T and J^T r = y x r.
+        normal = np.einsum("tk,ij->tij", np.einsum("tki,tki->tk", y, y), np.eye(3))
+        normal -= np.einsum("tki,tkj->tij", y, y)
+        gradient = np.cross(y, residual).sum(axis=1)
+        y = np.einsum("tij,tkj->tki", R, free_rest)
+        direction, _ = _unit(y - free_wanted)
+        distance_residual = np.linalg.norm(y - free_wanted, axis=-1) - free_length
+        g = np.cross(y, direction)  # the gradient of |R a - w| with respect to the rotation vector
+        normal += np.einsum("tki,tkj->tij", g, g)
+        gradient += np.einsum("tki,tk->ti", g, distance_residual)
+        damping = 1e-9 * np.trace(normal, axis1=1, axis2=2) + 1e-300
+        step = -np.linalg.solve(normal + damping[:, None, None] * np.eye(3), gradient[..., None])[..., 0]
+        size = np.linalg.norm(step, axis=-1)
+        step *= np.minimum(1.0, 0.5 / np.maximum(size, 1e-300))[:, None]  # at most ~30 degrees a step
+        R = _rodrigues(step) @ R
+        if size.max() < 1e-13:
+            break
     return R
 
 
@@ -183,7 +239,7 @@ def positions_to_bvh(
     template: Bvh,
     joint_names: Sequence[str] = UPPER_BODY_JOINTS,
     fps: float = 20.0,
-    max_sweeps: int = 100,
+    max_sweeps: int = 10,
 ) -> Bvh:
     """A BVH motion of ``template``'s skeleton whose FK (translation_channels=False) reproduces
     ``positions`` as closely as the template's bone lengths allow (method in the module docstring).
@@ -192,7 +248,8 @@ def positions_to_bvh(
         file units, of the nodes ``joint_names`` (End Sites by their "<parent>_End" names).
     template: any Bvh holding those nodes; its hierarchy, OFFSETs and channel layout are kept.
     fps: frame rate of ``positions``; the result has frame_time 1 / fps.
-    max_sweeps: bound on the root-to-leaves sweeps where the solve iterates (see the module docstring).
+    max_sweeps: bound on the root-to-leaves sweeps, repeated only where a path from a node to a target
+        passes two or more rotating nodes (see the module docstring).
     Returns an in-memory Bvh (path None) with T frames.
     """
     joint_names = list(joint_names)
@@ -210,15 +267,16 @@ def positions_to_bvh(
     for i, joint in enumerate(joints):
         if joint.parent >= 0:
             children[joint.parent].append(i)
-    generated_below = np.zeros(n_nodes, dtype=bool)
     relevant = np.zeros(n_nodes, dtype=bool)  # generated, or an ancestor of a generated node
+    generated_below = np.zeros(n_nodes, dtype=bool)
     for i in reversed(range(n_nodes)):
-        relevant[i] = i in target_of or any(relevant[c] for c in children[i])
         generated_below[i] = any(relevant[c] for c in children[i])
+        relevant[i] = i in target_of or generated_below[i]
     orders = [_rotation_order(j) for j in joints]
-    active = [generated_below[i] and orders[i] is not None for i in range(n_nodes)]
+    active = [bool(generated_below[i]) and orders[i] is not None for i in range(n_nodes)]
 
-    # For each active node, the paths (node list after it, ending at the target) to its nearest targets.
+    # For each active node, the paths (the nodes after it, ending at the target) to its nearest targets,
+    # and where on each path the first rotating node sits (None: the path is rigid).
     paths: dict[int, list[list[int]]] = {}
     for i in range(n_nodes):
         if active[i]:
@@ -230,13 +288,20 @@ def positions_to_bvh(
                 else:
                     stack += [path + [c] for c in reversed(children[path[-1]]) if relevant[c]]
             paths[i] = found
-    # Iterate only where an active node sits strictly between a node and one of its targets.
-    coupled = any(active[n] for found in paths.values() for path in found for n in path[:-1])
+    first_free = {
+        (i, k): next((m for m, node in enumerate(path[:-1]) if active[node]), None)
+        for i, found in paths.items()
+        for k, path in enumerate(found)
+    }
+    # A path through two or more rotating nodes is only modelled approximately: sweep again there.
+    n_sweeps = 1
+    if any(sum(active[node] for node in path[:-1]) >= 2 for found in paths.values() for path in found):
+        n_sweeps = max_sweeps
 
     local = {i: np.broadcast_to(np.eye(3), (n_frames, 3, 3)) for i in paths}
     identity = np.broadcast_to(np.eye(3), (n_frames, 3, 3))
     previous_error = np.inf
-    for _ in range(max_sweeps if coupled else 1):
+    for _ in range(n_sweeps):
         world_rotation: dict[int, np.ndarray] = {}
         world_position: dict[int, np.ndarray] = {}
         for i, joint in enumerate(joints):
@@ -248,13 +313,10 @@ def positions_to_bvh(
                 position = position + world_position[joint.parent]
             world_position[i] = position
             if i in paths:
-                rest = np.stack([_rest_vector(path, joints, local, n_frames) for path in paths[i]], axis=1)
-                wanted = np.stack([target_of[path[-1]] - position for path in paths[i]], axis=1)
-                wanted = np.einsum("tji,tkj->tki", parent_rotation, wanted)  # into the parent's frame
-                local[i] = _swing(rest[:, 0], wanted[:, 0]) if rest.shape[1] == 1 else _best_rotation(rest, wanted)
+                local[i] = _solve_node(i, paths[i], first_free, joints, local, target_of, position, parent_rotation)
             world_rotation[i] = parent_rotation @ local[i] if i in local else parent_rotation
         error = max(float(np.max(np.linalg.norm(world_position[n] - t, axis=-1))) for n, t in target_of.items())
-        if not previous_error - error > 1e-12 * (1.0 + error):
+        if not previous_error - error > 1e-9 * (1.0 + error):
             break
         previous_error = error
 
@@ -277,6 +339,43 @@ def positions_to_bvh(
             column += 1
     copied = [BvhJoint(j.name, j.parent, j.offset.copy(), list(j.channels), j.end_site) for j in joints]
     return Bvh(copied, 1.0 / fps, motion)
+
+
+def _solve_node(
+    node: int,
+    paths: list[list[int]],
+    first_free: dict,
+    joints: list[BvhJoint],
+    local: dict,
+    target_of: dict,
+    position: np.ndarray,
+    parent_rotation: np.ndarray,
+) -> np.ndarray:
+    """The local rotation (T, 3, 3) of one active node, given its world position (T, 3), its parent's world
+    rotation (T, 3, 3) and the current local rotations of the rotating nodes below it."""
+    n_frames = len(position)
+    rest = np.stack([_rest_vector(path, joints, local, n_frames) for path in paths], axis=1)
+    wanted = np.stack([target_of[path[-1]] - position for path in paths], axis=1)
+    wanted = np.einsum("tji,tkj->tki", parent_rotation, wanted)  # into the parent's frame
+    R = _swing(rest[:, 0], wanted[:, 0]) if len(paths) == 1 else _best_rotation(rest, wanted)
+    free = [k for k in range(len(paths)) if first_free[node, k] is not None]
+    if not free:
+        return R
+    rigid = [k for k in range(len(paths)) if first_free[node, k] is None]
+    free_rest, free_length = [], []
+    for k in free:
+        m = first_free[node, k]
+        free_rest.append(sum(joints[n].offset for n in paths[k][: m + 1]))  # to the first rotating node
+        beyond = _rest_vector(paths[k][m + 1 :], joints, local, n_frames)
+        free_length.append(np.linalg.norm(beyond, axis=-1))  # from it to the target, whatever it turns
+    return _refine_with_free_joints(
+        R,
+        rest[:, rigid],
+        wanted[:, rigid],
+        np.broadcast_to(np.stack(free_rest), (n_frames, len(free), 3)),
+        wanted[:, free],
+        np.stack(free_length, axis=1),
+    )
 
 
 def _rest_vector(path: list[int], joints: list[BvhJoint], local: dict, n_frames: int) -> np.ndarray:
@@ -303,7 +402,9 @@ def position_error(bvh: Bvh, positions: np.ndarray, joint_names: Sequence[str] =
     joint_names = list(joint_names)
     targets = _as_frames(positions, len(joint_names))
     if bvh.n_frames != len(targets):
-        raise ValueError(f"{bvh.path or '<in-memory BVH>'}: {bvh.n_frames} frames, positions have {len(targets)}")
+        raise ValueError(
+            f"{bvh.path or '<in-memory BVH>'}: {bvh.n_frames} frames, positions have {len(targets)}"
+        )
     reached = bvh.positions(translation_channels=False)[:, bvh.index(joint_names)]
     distance = np.linalg.norm(reached - targets, axis=-1)  # (T, J)
     worst = np.unravel_index(np.argmax(distance), distance.shape)[1]

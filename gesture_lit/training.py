@@ -25,7 +25,7 @@ import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from gesture_lit.eval.evaluate import evaluate_model, ground_truth_kde
+from gesture_lit.eval.evaluate import evaluate_model, ground_truth_kde, speed_histogram_figures
 
 log = logging.getLogger(__name__)
 
@@ -272,6 +272,10 @@ def train(cfg: DictConfig) -> dict:
         "ground_truth": ground_truth_kde(datamodule, "test"),
         "checkpoints": sorted(str(p) for p in (output_dir / "checkpoints").glob("*.ckpt")),
     }
+    samples, real = metrics["test"].pop("_samples"), metrics["test"].pop("_real")
+    figures = speed_histogram_figures(samples[next(iter(samples))], real, datamodule, metrics["row"])
+    save_figures(figures, output_dir / "figures", trainer)
+    metrics["figures"] = sorted(str(p) for p in (output_dir / "figures").glob("*.png"))
     metrics["problems"] = diagnose(metrics, metrics["train"], model.is_generative, cfg.eval.collapse_fraction)
     if metrics["problems"]:
         metrics["status"] = "failed"
@@ -291,6 +295,17 @@ def train(cfg: DictConfig) -> dict:
             )
     _report(metrics, output_dir)
     return metrics
+
+
+def save_figures(figures: dict, folder: Path, trainer) -> None:
+    """Each figure as folder/speed_<name>.png, and into TensorBoard when the run has a trainer with a logger."""
+    folder.mkdir(parents=True, exist_ok=True)
+    experiments = [getattr(lg, "experiment", None) for lg in (trainer.loggers if trainer is not None else [])]
+    for name, figure in figures.items():
+        figure.savefig(folder / f"speed_{name}.png", dpi=90)
+        for experiment in experiments:
+            if hasattr(experiment, "add_figure"):
+                experiment.add_figure(f"test/speed_{name}", figure, global_step=0, close=False)
 
 
 def _flatten(tree: dict, prefix: str = "") -> dict:

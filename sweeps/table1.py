@@ -117,8 +117,8 @@ def main(argv: list[str] | None = None) -> int:
         if completed.returncode != 0:
             if not has_job_folders(sweep_dir):
                 print(
-                    f"[table1] sweep {name} could not run (exit code {completed.returncode}, no job folder under "
-                    f"{sweep_dir}); see its output above",
+                    f"[table1] sweep {name} could not run (exit code {completed.returncode}, no job folder "
+                    f"under {sweep_dir}); see its output above",
                     file=sys.stderr,
                 )
                 return 1

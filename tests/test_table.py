@@ -1,8 +1,9 @@
-"""Table 1 aggregation (gesture_lit.eval.table) and the sweep script (sweeps/table1.py), on fake job folders."""
+"""Table 1 aggregation (gesture_lit.eval.table) and sweeps/table1.py, on fake job folders."""
 
 import csv
 import importlib.util
 import json
+import os
 import subprocess
 import sys
 
@@ -146,6 +147,7 @@ def test_a_row_whose_only_job_was_killed_is_missing_with_the_reason(tmp_path):
         (["model=proposed"], "Proposed (F=40)**"),
         (["model=unrolled_cgan", "noise=variating", "noise.F=50"], "Proposed (F=50)**"),
         (["experiment=tiny"], "Unrolled-CGAN*"),  # train.yaml's default model
+        (["model=cgan", "noise=variating", "noise.F=20"], "CGAN (F=20)**"),
         (["model=my_gan"], "model=my_gan"),
     ],
 )
@@ -300,3 +302,31 @@ def test_sweep_script_fails_when_a_sweep_cannot_run(tmp_path, monkeypatch):
     monkeypatch.setattr(script.subprocess, "run", fake_train(returncode=1, write=False))
     assert script.main(["--out", str(tmp_path), "modle=cgan"]) == 1
     assert not (tmp_path / "table1.md").exists()
+
+
+@pytest.mark.slow
+def test_sweep_script_end_to_end_on_the_tiny_preset(tmp_path):
+    """Both real sweeps (8 tiny jobs, ~20 s): every paper row scored, the proposed jobs reuse one model."""
+    out = tmp_path / "out"
+    command = [
+        sys.executable,
+        str(REPO_ROOT / "sweeps" / "table1.py"),
+        "--out",
+        str(out),
+        "experiment=tiny",
+        f"paths.log_dir={tmp_path / 'logs'}",
+        f"paths.cache_dir={tmp_path / 'cache'}",
+    ]
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "total wall time" in result.stdout
+    with open(out / "table1.csv", newline="") as f:
+        records = list(csv.DictReader(f))
+    assert [r["row"] for r in records] == ROW_ORDER
+    for record in records:
+        assert record["status"].startswith(("ok", "failed")), record  # a real score or a diagnosed failure
+    assert all(float(r["kde_mean"]) < 0 for r in records if r["status"] == "ok")
+    proposed = [json.loads(p.read_text()) for p in sorted((out / "proposed").glob("*/metrics.json"))]
+    assert len(proposed) == 5
+    assert all(m["checkpoint_source"].startswith("reused") for m in proposed)

@@ -26,8 +26,19 @@ def test_each_model_config_trains_and_writes_metrics(model, tmp_path, shared_cac
     checkpoint = torch.load(tmp_path / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
     assert checkpoint["config"]["model"]["_target_"] == cfg.model._target_
     assert "GestureDataModule" in checkpoint and "scalers" in checkpoint["GestureDataModule"]
+    motion = written["test"]["motion"]
+    assert set(motion["hellinger"]) == {"all", "shoulders", "wrists"}
+    assert all(0.0 <= h <= 1.0 for h in motion["hellinger"].values())
+    assert 0.0 <= motion["mode_tv"] <= 1.0 and 0.0 <= motion["mode_tv_of_real_data"] <= 1.0
+    assert motion["rule_accuracy_on_real"] == 1.0
+    assert {p.name for p in (tmp_path / "figures").glob("*.png")} == {
+        "speed_all.png",
+        "speed_shoulders.png",
+        "speed_wrists.png",
+    }
     if model == "baseline":
         assert written["test"]["noise_spread"] == 0.0
+        assert motion["diversity"] == 0.0
     else:
         assert written["test"]["noise_spread"] > 0.0
         assert 0.0 < written["train"]["d_real"] < 1.0

@@ -39,7 +39,10 @@ class MinMaxScaler:
     """
 
     def __init__(
-        self, data_min: np.ndarray | None = None, data_max: np.ndarray | None = None, shared_range: bool = False
+        self,
+        data_min: np.ndarray | None = None,
+        data_max: np.ndarray | None = None,
+        shared_range: bool = False,
     ):
         self.data_min = None if data_min is None else np.asarray(data_min, dtype=np.float64)
         self.data_max = None if data_max is None else np.asarray(data_max, dtype=np.float64)
@@ -86,7 +89,9 @@ class MinMaxScaler:
 
     @classmethod
     def from_state_dict(cls, state: dict) -> MinMaxScaler:
-        return cls(np.asarray(state["data_min"]), np.asarray(state["data_max"]), state.get("shared_range", False))
+        return cls(
+            np.asarray(state["data_min"]), np.asarray(state["data_max"]), state.get("shared_range", False)
+        )
 
 
 class SequenceDataset(Dataset):
@@ -230,7 +235,9 @@ class GestureDataModule(L.LightningDataModule):
     ):
         super().__init__()
         if motion_scaling not in ("per_dimension", "shared_range"):
-            raise ValueError(f"data.motion_scaling must be per_dimension or shared_range, got {motion_scaling!r}")
+            raise ValueError(
+                f"data.motion_scaling must be per_dimension or shared_range, got {motion_scaling!r}"
+            )
         self.motion_scaling = motion_scaling
         self.corpus = corpus
         self.cache = FeatureCache(cache_dir)

@@ -110,7 +110,9 @@ def row_from_overrides(overrides: list[str]) -> str:
     """The Table 1 row a job scores, from its Hydra overrides (for metrics.json files without "row").
 
     model=baseline|cgan|unrolled_cgan -> "Baseline" | "CGAN*" | "Unrolled-CGAN*"; model=proposed ->
-    "Proposed (F=<noise.F>)**" (noise.F defaults to 40); an unknown model -> its override string.
+    "Proposed (F=<noise.F>)**" (noise.F defaults to 40), as is unrolled_cgan with noise=variating (the same
+    model); cgan with noise=variating -> "CGAN (F=<noise.F>)**"; no model override -> train.yaml's default
+    (unrolled_cgan); an unknown model -> its override string.
     """
     values = {}
     for override in overrides:
@@ -119,8 +121,11 @@ def row_from_overrides(overrides: list[str]) -> str:
             values[key] = value
     model = values.get("model", DEFAULT_MODEL)
     variating = values.get("noise") == "variating" or values.get("noise.kind") == "variating"
+    F = values.get("noise.F", DEFAULT_F)
     if model == "proposed" or (model == "unrolled_cgan" and variating):
-        return f"Proposed (F={values.get('noise.F', DEFAULT_F)})**"
+        return f"Proposed (F={F})**"
+    if model == "cgan" and variating:
+        return f"CGAN (F={F})**"  # not a paper row; named as gesture_lit.training.table_row names it
     if model in MODEL_ROWS:
         return MODEL_ROWS[model]
     return f"model={model}"
@@ -213,7 +218,7 @@ def _mean(values: list[float]) -> float | None:
 
 
 def _row_status(jobs: list[JobResult]) -> str:
-    """A row's status: ok; ok (k of n jobs; reasons) when some of its jobs failed; else failed/missing: reasons."""
+    """A row's status: ok; ok (k of n jobs; reasons) when some jobs failed; else failed/missing: reasons."""
     if not jobs:
         return f"missing: {NO_JOB}"
     bad = [j for j in jobs if j.status != "ok"]
@@ -314,9 +319,9 @@ def format_markdown(rows: list[dict]) -> str:
     lines += ["| " + " | ".join(_cell(row.get(c), c) for c in columns) + " |" for row in rows]
     lines += [
         "",
-        "log-likelihood: KDE mean log-likelihood of the real test motion under the generated motion (nats per "
-        "frame; SE over the utterances, averaged over generation seeds and over a row's jobs). paper: Wu et al. "
-        "2021, Table 1, on the Takeuchi corpus; other corpora give other scales.",
+        "log-likelihood: KDE mean log-likelihood of the real test motion under the generated motion (nats "
+        "per frame); SE: per-frame std / sqrt(test utterances); both averaged over generation seeds and over "
+        "a row's jobs. paper: Wu et al. 2021, Table 1, on the Takeuchi corpus (other corpora, other scales).",
     ]
     return "\n".join(lines) + "\n"
 
