@@ -9,19 +9,24 @@ template's whole hierarchy and channel layout so that Blender and other viewers 
 Method. Call a node *active* when it has the three rotation channels and a generated node below it. Each
 active node N aims at its *nearest generated descendants* D (those reached from N without passing through
 another generated node). In N's frame, the rest vector from N to D is the sum of the OFFSETs on the path,
-turned by the current rotations of any active nodes in between; the wanted vector is t_D - p_N (target
-minus N's solved position) in N's parent's frame. N's local rotation is then
+turned by the rotations of any active nodes in between; the wanted vector is t_D - p_N (target minus N's
+solved position) in N's parent's frame. Nodes are solved from the root outwards, vectorized over frames,
+and N's local rotation is
 
-- with one target: the minimal-twist "swing" that turns the rest vector onto the wanted one (the twist
-  about the bone cannot be seen in positions; the child's own swing absorbs it);
-- with several targets (Spine1 -> Neck, LeftShoulder -> LeftArm, RightShoulder -> RightArm): the rotation
-  that best aligns all rest vectors with the wanted ones in the least-squares sense (Kabsch, by SVD), which
-  also fixes the twist (the chest's yaw).
+- with one target (Spine -> Spine1, LeftArm -> LeftForeArm): the minimal-twist "swing" turning the rest
+  vector onto the wanted one (a bone's twist cannot be seen in positions; the child's swing absorbs it);
+- with several targets: the rotation that best aligns the rest vectors with the wanted ones in the
+  least-squares sense (Kabsch, by SVD), which also fixes the twist.
 
-Nodes are solved from the root outwards, vectorized over frames. When an active node lies strictly between
-a node and its targets (the clavicles between Spine1 and the arms, CMU's Neck1 between Neck and Head), the
-two depend on each other, so the whole sweep is repeated (block coordinate descent on the position error;
-for a chain it is cyclic-coordinate-descent IK) until the error stops falling. Otherwise one sweep is exact.
+A target behind another active node ("free": the arms behind the clavicles for Spine1, the head behind
+CMU's Neck1 for Neck) is reachable exactly whenever the distance from that node to the target equals the
+bone length beyond it, whatever that node's rotation; so such a target enters N's fit as a distance term,
+and the rotating node, solved later, aims at it exactly. That fit (damped Gauss-Newton on rotations) starts
+from the swing or Kabsch rotation; for Spine1, whose twist (the chest's yaw) is fixed only by the free arm
+terms and barely, the start twist is solved in closed form first (see ``_best_twist``). With at most one
+active non-generated node on each path (the synthetic and CMU skeletons with the 11 upper-body joints),
+one sweep reproduces consistent positions to rounding error; a path through two or more is modelled
+approximately, and the sweep is repeated while the error falls.
 
 Everything else is at rest: rotation channels of nodes with no generated node below them (legs, fingers,
 the hands' own rotation, ...) are 0. Position channels: the root's hold the template's first-frame values
@@ -148,10 +153,6 @@ def _best_rotation(rest: np.ndarray, wanted: np.ndarray) -> np.ndarray:
         frames = np.arange(len(rest))
         R = np.where(degenerate[:, None, None], _swing(rest[frames, longest], wanted[frames, longest]), R)
     return R
-
-
-# ----------------------------------------------------------------------------------------------------------
-# Inverse kinematics
 
 
 def _rodrigues(rotation_vectors: np.ndarray) -> np.ndarray:
@@ -313,9 +314,13 @@ def positions_to_bvh(
                 position = position + world_position[joint.parent]
             world_position[i] = position
             if i in paths:
-                local[i] = _solve_node(i, paths[i], first_free, joints, local, target_of, position, parent_rotation)
+                local[i] = _solve_node(
+                    i, paths[i], first_free, joints, local, target_of, position, parent_rotation
+                )
             world_rotation[i] = parent_rotation @ local[i] if i in local else parent_rotation
-        error = max(float(np.max(np.linalg.norm(world_position[n] - t, axis=-1))) for n, t in target_of.items())
+        error = max(
+            float(np.max(np.linalg.norm(world_position[n] - t, axis=-1))) for n, t in target_of.items()
+        )
         if not previous_error - error > 1e-9 * (1.0 + error):
             break
         previous_error = error
@@ -368,14 +373,52 @@ def _solve_node(
         free_rest.append(sum(joints[n].offset for n in paths[k][: m + 1]))  # to the first rotating node
         beyond = _rest_vector(paths[k][m + 1 :], joints, local, n_frames)
         free_length.append(np.linalg.norm(beyond, axis=-1))  # from it to the target, whatever it turns
+    free_rest = np.broadcast_to(np.stack(free_rest), (n_frames, len(free), 3))
+    free_length = np.stack(free_length, axis=1)
+    if len(rigid) == 1 and np.linalg.norm(joints[paths[rigid[0]][0]].offset) > 0:
+        R = _best_twist(rest[:, rigid[0]], wanted[:, rigid[0]], free_rest, wanted[:, free], free_length)
     return _refine_with_free_joints(
-        R,
-        rest[:, rigid],
-        wanted[:, rigid],
-        np.broadcast_to(np.stack(free_rest), (n_frames, len(free), 3)),
-        wanted[:, free],
-        np.stack(free_length, axis=1),
+        R, rest[:, rigid], wanted[:, rigid], free_rest, wanted[:, free], free_length
     )
+
+
+def _best_twist(
+    rest: np.ndarray,
+    wanted: np.ndarray,
+    free_rest: np.ndarray,
+    free_wanted: np.ndarray,
+    free_length: np.ndarray,
+) -> np.ndarray:
+    """The swing of ``rest`` onto ``wanted`` (T, 3), followed by the twist about ``wanted`` that best fits
+    the free terms of ``_refine_with_free_joints`` (free_*: (T, M, 3) and (T, M)).
+
+    With one rigid target (Spine1 -> Neck) only the free ones (the arms behind the clavicles) fix the
+    twist, and barely: the chest's yaw moves a clavicle's end across the arm, not along it, so a local
+    search from no twist can stop in a spurious minimum. But after a twist by angle q the squared distance
+    from a free term's rotating node to its target is exactly A + B cos q + C sin q, so the twist that
+    makes every distance right solves equations linear in (cos q, sin q): solved by least squares (pulled
+    slightly towards no twist, which settles a single equation) and put back on the unit circle.
+    """
+    base = _swing(rest, wanted)
+    axis, _ = _unit(wanted)
+    y = np.einsum("tij,tmj->tmi", base, free_rest)
+    along = axis[:, None, :] * np.einsum("ti,tmi->tm", axis, y)[..., None]
+    across = np.cross(axis[:, None, :], y)
+    A = (y * y).sum(-1) + (free_wanted * free_wanted).sum(-1) - 2.0 * (along * free_wanted).sum(-1)
+    B = -2.0 * ((y - along) * free_wanted).sum(-1)
+    C = -2.0 * (across * free_wanted).sum(-1)
+    D = free_length**2 - A
+    normal = np.stack(
+        [np.stack([(B * B).sum(-1), (B * C).sum(-1)], -1), np.stack([(B * C).sum(-1), (C * C).sum(-1)], -1)],
+        -2,
+    )
+    right = np.stack([(B * D).sum(-1), (C * D).sum(-1)], -1)
+    prior = 1e-12 * np.trace(normal, axis1=1, axis2=2) + 1e-300  # towards (cos, sin) = (1, 0)
+    cos_sin = np.linalg.solve(
+        normal + prior[:, None, None] * np.eye(2), (right + prior[:, None] * [1.0, 0.0])[..., None]
+    )
+    angle = np.arctan2(cos_sin[:, 1, 0], cos_sin[:, 0, 0])
+    return _rodrigues(axis * angle[:, None]) @ base
 
 
 def _rest_vector(path: list[int], joints: list[BvhJoint], local: dict, n_frames: int) -> np.ndarray:
