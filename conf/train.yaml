@@ -40,6 +40,7 @@ gan:
 # Deterministic baseline schedule (experiment presets set it).
 baseline:
   autoencoder_iterations: 300   # iterations of the autoencoder stage; the rest of trainer.max_steps trains SpeechE
+  max_train_frames: 2048        # frames (61-frame windows) per speech-encoder step, drawn from the batch
 
 # Reuse the model of an earlier run whose training settings (data, model, training, seed) match, instead of
 # training again: `python train.py -m noise.F=20,30,40,50,60` trains once and evaluates five times. Models are

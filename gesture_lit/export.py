@@ -375,7 +375,7 @@ def _solve_node(
         free_length.append(np.linalg.norm(beyond, axis=-1))  # from it to the target, whatever it turns
     free_rest = np.broadcast_to(np.stack(free_rest), (n_frames, len(free), 3))
     free_length = np.stack(free_length, axis=1)
-    if len(rigid) == 1 and np.linalg.norm(joints[paths[rigid[0]][0]].offset) > 0:
+    if len(rigid) == 1 and np.linalg.norm(rest[:, rigid[0]], axis=-1).min() > 1e-9:
         R = _best_twist(rest[:, rigid[0]], wanted[:, rigid[0]], free_rest, wanted[:, free], free_length)
     return _refine_with_free_joints(
         R, rest[:, rigid], wanted[:, rigid], free_rest, wanted[:, free], free_length

@@ -19,3 +19,4 @@ trainer:
   val_check_interval: 100
 baseline:
   autoencoder_iterations: 1000
+  max_train_frames: null  # every frame of the batch

@@ -23,5 +23,6 @@ trainer:
   enable_progress_bar: false
 baseline:
   autoencoder_iterations: 2
+  max_train_frames: 64
 eval:
   seeds: [0, 1]

@@ -10,6 +10,6 @@ lr_autoencoder: 1.0e-4       # original: 1e-4
 lr_speech: 1.0e-3            # original: 1e-3
 autoencoder_iterations: ${baseline.autoencoder_iterations}  # first stage; the rest of trainer.max_steps trains SpeechE
 speech_feature: mfcc         # mfcc (original) | speech (the 6 prosodic features)
-max_train_frames: 2048       # frames per speech-encoder step (random subset of the batch's real frames)
+max_train_frames: ${baseline.max_train_frames}
 figure_every: 1
 validation_seed: 1234

@@ -1,0 +1,217 @@
+"""Generate gestures for any speech file with a trained run.
+
+    python generate.py ckpt=<run folder or .ckpt> audio=<wav> [noise=variating] [noise.F=40] [seed=0]
+                       [samples=3] [out=<folder>] [which=last|best] [template=<bvh>] [video=true]
+
+For each of `samples` noise seeds (seed, seed + 1, ...) it writes `<wav name>_sample<k>.npy` (T x 33 poses,
+file units, 20 fps), `.bvh` (the full skeleton, by inverse kinematics, see `gesture_lit.export`) and, with
+video=true, `.mp4` (stick figure with the speech as sound track). Without `ckpt` it takes the most recent run
+under outputs/. Features are extracted with the training run's settings and scaled with its scalers, both read
+from the checkpoint, which is loaded with `torch.load(weights_only=True)`: tensors and plain values only.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from gesture_lit.data.features import load_sound, mfcc_from_sound, prosody_from_sound
+from gesture_lit.noise import NOISE_KINDS
+
+OPTIONS = {
+    "ckpt": None,
+    "audio": None,
+    "noise": None,
+    "noise.F": None,
+    "noise.p_repeat": None,
+    "seed": "0",
+    "samples": "3",
+    "out": None,
+    "which": "last",
+    "template": None,
+    "video": "true",
+    "outputs": "outputs",
+}
+
+
+class GenerateError(ValueError):
+    """Bad input to the generation command; the message names the file or key."""
+
+
+def parse_arguments(argv: list[str]) -> dict[str, str | None]:
+    options = dict(OPTIONS)
+    for argument in argv:
+        key, sep, value = argument.partition("=")
+        if not sep or key not in OPTIONS:
+            raise GenerateError(
+                f"unknown argument {argument!r}; expected key=value with key in {sorted(OPTIONS)}"
+            )
+        options[key] = value
+    if options["audio"] is None:
+        raise GenerateError("audio=<wav file> is required")
+    return options
+
+
+def find_checkpoint(ckpt: str | None, outputs: Path, which: str = "last") -> Path:
+    """A .ckpt file, a run folder (its checkpoints/<which>.ckpt), or None: the newest run under `outputs`."""
+    if which not in ("last", "best"):
+        raise GenerateError(f"which must be last or best, got {which!r}")
+    if ckpt is None:
+        candidates = sorted(outputs.glob(f"**/checkpoints/{which}.ckpt"), key=lambda p: p.stat().st_mtime)
+        if not candidates:
+            raise GenerateError(f"no trained run found under {outputs} (give ckpt=<run folder or .ckpt>)")
+        return candidates[-1]
+    path = Path(ckpt).expanduser()
+    if path.is_dir():
+        path = path / "checkpoints" / f"{which}.ckpt"
+    if not path.is_file():
+        raise GenerateError(f"checkpoint not found: {path}")
+    return path
+
+
+def load_run(checkpoint: Path, noise: str | None = None, chunk_frames: int | None = None, p_repeat=None):
+    """(model in eval mode, the run's resolved config, the scalers) from a gesture-lit checkpoint."""
+    import hydra
+
+    from gesture_lit.data.datamodule import MinMaxScaler
+
+    try:
+        state = torch.load(checkpoint, map_location="cpu", weights_only=True)
+    except Exception as error:
+        raise GenerateError(f"{checkpoint}: not a loadable checkpoint ({error})") from error
+    if "config" not in state or "GestureDataModule" not in state:
+        raise GenerateError(f"{checkpoint}: not a gesture-lit checkpoint (no config or scalers inside)")
+    config = state["config"]
+    scalers = {k: MinMaxScaler.from_state_dict(v) for k, v in state["GestureDataModule"]["scalers"].items()}
+    model_class = hydra.utils.get_class(config["model"]["_target_"])
+    overrides = {}
+    if "eval_noise" in config["model"]:
+        if noise is not None:
+            overrides["eval_noise"] = noise
+        if chunk_frames is not None:
+            overrides["chunk_frames"] = chunk_frames
+        if p_repeat is not None:
+            overrides["p_repeat"] = p_repeat
+    try:
+        model = model_class.load_from_checkpoint(
+            checkpoint, map_location="cpu", weights_only=True, **overrides
+        )
+    except Exception as error:
+        raise GenerateError(f"{checkpoint}: does not fit {model_class.__name__} ({error})") from error
+    return model.eval(), config, scalers
+
+
+def speech_batch(wav: Path, config: dict, scalers: dict) -> dict:
+    """The speech of a WAV file as a one-sequence batch, with the run's features and scaling."""
+    data = config["data"]
+    sound = load_sound(wav)
+    prosody = prosody_from_sound(sound, fps=data["fps"], name=str(wav))
+    mfcc = mfcc_from_sound(sound, n_mfcc=data["n_mfcc"], fps=data["fps"], name=str(wav))
+    n = min(len(prosody), len(mfcc))
+    if n < 2:
+        raise GenerateError(f"{wav}: too short to generate motion ({n} frames)")
+    prosody = scalers["speech"].transform(prosody[:n])
+    mfcc = scalers["mfcc"].transform(mfcc[:n])
+    pose_dim = len(scalers["motion"].data_min)
+    return {
+        "speech": torch.from_numpy(np.asarray(prosody, np.float32))[None],
+        "mfcc": torch.from_numpy(np.asarray(mfcc, np.float32))[None],
+        "motion": torch.zeros(1, n, pose_dim),
+        "lengths": torch.tensor([n]),
+        "names": [wav.stem],
+    }
+
+
+@torch.no_grad()
+def generate_samples(model, batch: dict, seeds: list[int], scalers: dict) -> list[np.ndarray]:
+    """One (T, D) motion in file units per seed."""
+    motions = []
+    for seed in seeds:
+        generator = torch.Generator().manual_seed(seed)
+        noise = model.noise_for(batch, generator)
+        poses = model.generate(batch, noise)[0].double()
+        motions.append(np.asarray(scalers["motion"].inverse_transform(poses).numpy()))
+    return motions
+
+
+def template_skeleton(template: str | None, config: dict):
+    """The BVH skeleton the generated positions are exported onto: `template`, or the run's first training file."""
+    from hydra.utils import instantiate
+
+    from gesture_lit.data.bvh import load_bvh
+
+    if template is not None:
+        path = Path(template)
+        if not path.is_file():
+            raise GenerateError(f"template BVH not found: {path}")
+        return load_bvh(path)
+    corpus = instantiate(config["data"]["corpus"])
+    return load_bvh(corpus.splits().train[0].bvh)
+
+
+def run(argv: list[str]) -> list[Path]:
+    options = parse_arguments(argv)
+    wav = Path(options["audio"]).expanduser()
+    if options["noise"] is not None and options["noise"] not in NOISE_KINDS:
+        raise GenerateError(f"noise must be one of {NOISE_KINDS}, got {options['noise']!r}")
+    try:
+        seed, samples = int(options["seed"]), int(options["samples"])
+        chunk = int(options["noise.F"]) if options["noise.F"] else None
+        p_repeat = float(options["noise.p_repeat"]) if options["noise.p_repeat"] else None
+    except ValueError as error:
+        raise GenerateError(
+            f"seed, samples and noise.F take integers, noise.p_repeat a number: {error}"
+        ) from error
+    if samples < 1:
+        raise GenerateError(f"samples must be >= 1, got {samples}")
+    checkpoint = find_checkpoint(options["ckpt"], Path(options["outputs"]), options["which"])
+    model, config, scalers = load_run(checkpoint, options["noise"], chunk, p_repeat)
+    batch = speech_batch(wav, config, scalers)
+    motions = generate_samples(model, batch, list(range(seed, seed + samples)), scalers)
+
+    from gesture_lit.export import export_bvh
+
+    out = Path(options["out"] or Path("outputs") / "generated" / wav.stem).expanduser()
+    out.mkdir(parents=True, exist_ok=True)
+    template = template_skeleton(options["template"], config)
+    fps = float(config["data"]["fps"])
+    joints = list(config["data"]["joints"])
+    written: list[Path] = []
+    try:
+        for k, motion in enumerate(motions):
+            stem = out / f"{wav.stem}_sample{k}"
+            written.append(stem.with_suffix(".npy"))
+            np.save(written[-1], motion.astype(np.float32))
+            written.append(stem.with_suffix(".bvh"))
+            error = export_bvh(written[-1], motion, template, joint_names=joints, fps=fps)
+            print(
+                f"{stem}.bvh: {len(motion)} frames; IK position error max {error['max_error']:.3g} file units"
+            )
+            if options["video"].lower() in ("1", "true", "yes"):
+                from gesture_lit.render import render_video
+
+                written.append(stem.with_suffix(".mp4"))
+                render_video(motion, written[-1], fps=fps, joint_names=joints, audio=wav)
+    except BaseException:
+        for path in written:  # no partial outputs
+            path.unlink(missing_ok=True)
+        raise
+    return written
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        written = run(sys.argv[1:] if argv is None else argv)
+    except (GenerateError, FileNotFoundError, ValueError) as error:
+        print(f"generate: {error}", file=sys.stderr)
+        return 2
+    for path in written:
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
