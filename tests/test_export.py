@@ -59,7 +59,9 @@ def test_matrix_to_euler_round_trips_random_rotations(order):
 @pytest.mark.parametrize("order", ORDERS)
 def test_matrix_to_euler_recovers_angles_and_survives_gimbal_lock(order):
     rng = np.random.default_rng(3)
-    angles = np.column_stack([rng.uniform(-170, 170, 200), rng.uniform(-85, 85, 200), rng.uniform(-170, 170, 200)])
+    angles = np.column_stack(
+        [rng.uniform(-170, 170, 200), rng.uniform(-85, 85, 200), rng.uniform(-170, 170, 200)]
+    )
     np.testing.assert_allclose(matrix_to_euler(compose_like_bvh(angles, order), order), angles, atol=1e-9)
     locked = angles.copy()
     locked[:, 1] = np.where(np.arange(200) % 2 == 0, 90.0, -90.0)
@@ -75,7 +77,9 @@ def test_euler_to_matrix_is_the_bvh_composition(order):
     expected = compose_like_bvh(angles, order)
     np.testing.assert_allclose(euler_to_matrix(angles, order), expected, atol=1e-12)
     # scipy's upper-case sequences are intrinsic, i.e. composed left to right like BVH channels.
-    np.testing.assert_allclose(Rotation.from_euler(order, angles, degrees=True).as_matrix(), expected, atol=1e-12)
+    np.testing.assert_allclose(
+        Rotation.from_euler(order, angles, degrees=True).as_matrix(), expected, atol=1e-12
+    )
 
 
 def test_bad_rotation_order_is_rejected():
@@ -112,7 +116,16 @@ def test_joints_not_generated_are_at_rest():
     template = synthetic_template(40, amplitude_deg=20.0, seed=1)
     positions = template.positions(translation_channels=False)[:, template.index(UPPER_BODY_JOINTS)]
     bvh = positions_to_bvh(positions, template)
-    at_rest = ["LeftUpLeg", "LeftLeg", "LeftFoot", "RightUpLeg", "RightLeg", "RightFoot", "LeftHand", "RightHand"]
+    at_rest = [
+        "LeftUpLeg",
+        "LeftLeg",
+        "LeftFoot",
+        "RightUpLeg",
+        "RightLeg",
+        "RightFoot",
+        "LeftHand",
+        "RightHand",
+    ]
     assert np.all(bvh.motion[:, rotation_columns(bvh, at_rest)] == 0.0)
     moving = ["Spine", "Spine1", "Neck", "Head", "LeftArm", "LeftForeArm", "LeftShoulder"]
     assert np.all(np.abs(bvh.motion[:, rotation_columns(bvh, moving)]).max(axis=0) > 1.0)
@@ -204,6 +217,4 @@ def test_reactidle_skeleton_with_blender_names(real_data_dir, tmp_path):
     # Non-root position channels hold the OFFSETs, so readers that use them see the same skeleton, shifted
     # by the root's first-frame position.
     shift = reread.positions(True)[:, 0] - reread.positions(False)[:, 0]
-    np.testing.assert_allclose(
-        reread.positions(True) - shift[:, None], reread.positions(False), atol=1e-9
-    )
+    np.testing.assert_allclose(reread.positions(True) - shift[:, None], reread.positions(False), atol=1e-9)

@@ -1,0 +1,105 @@
+"""generate.py on a speech file that is not in the corpus: outputs, BVH round trip, video streams, errors."""
+
+import re
+import subprocess
+import wave
+
+import numpy as np
+import pytest
+from conftest import compose_config
+
+from gesture_lit.data.bvh import load_bvh
+from gesture_lit.generate import main, run
+from gesture_lit.training import train
+
+JOINTS = [
+    "Spine",
+    "Spine1",
+    "Neck",
+    "Head",
+    "Head_End",
+    "LeftArm",
+    "LeftForeArm",
+    "LeftHand",
+    "RightArm",
+    "RightForeArm",
+    "RightHand",
+]
+
+
+@pytest.fixture(scope="module")
+def trained_run(tmp_path_factory, shared_cache):
+    folder = tmp_path_factory.mktemp("run")
+    train(compose_config(["model=unrolled_cgan", "experiment=tiny"], folder, shared_cache))
+    return folder
+
+
+def tone_wav(path, seconds=2.0, rate=16000):
+    t = np.arange(int(seconds * rate)) / rate
+    f0 = 140 + 40 * np.sin(2 * np.pi * 0.7 * t)
+    signal = 0.3 * np.sin(2 * np.pi * np.cumsum(f0) / rate) * (0.6 + 0.4 * np.sin(2 * np.pi * 3 * t) ** 2)
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(rate)
+        w.writeframes((signal * 32767).astype("<i2").tobytes())
+    return path
+
+
+@pytest.fixture
+def speech_file(tmp_path, request):
+    from conftest import REAL_DATA
+
+    real = REAL_DATA / "cmu_arctic" / "arctic_a0007.wav"
+    return real if real.is_file() else tone_wav(tmp_path / "tone.wav")
+
+
+def media_streams(path):
+    from gesture_lit.render import ffmpeg_executable
+
+    info = subprocess.run(
+        [ffmpeg_executable(), "-hide_banner", "-i", str(path)], capture_output=True, text=True
+    )
+    h, m, s = re.search(r"Duration: (\d+):(\d+):([\d.]+)", info.stderr).groups()
+    return "Video:" in info.stderr, "Audio:" in info.stderr, int(h) * 3600 + int(m) * 60 + float(s)
+
+
+@pytest.mark.slow
+def test_generate_writes_npy_bvh_and_video_for_unseen_speech(trained_run, speech_file, tmp_path):
+    out = tmp_path / "out"
+    written = run(
+        [f"ckpt={trained_run}", f"audio={speech_file}", "samples=2", f"out={out}", "noise=variating"]
+    )
+    names = sorted(p.name for p in written)
+    stem = speech_file.stem
+    assert names == sorted(f"{stem}_sample{k}{ext}" for k in (0, 1) for ext in (".npy", ".bvh", ".mp4"))
+    first, second = (np.load(out / f"{stem}_sample{k}.npy") for k in (0, 1))
+    assert first.shape[1] == 33 and np.isfinite(first).all()
+    assert not np.allclose(first, second)  # different seeds, different motions
+    bvh = load_bvh(out / f"{stem}_sample0.bvh")
+    assert bvh.n_frames == len(first) and bvh.frame_time == pytest.approx(0.05)
+    positions = bvh.positions(translation_channels=False)[:, bvh.index(JOINTS)].reshape(len(first), -1)
+    # bone lengths of generated poses are not constrained, so IK cannot hit them exactly; the docs state the
+    # tolerance: the re-read positions stay within a few file units of the generated ones on average
+    assert np.abs(positions - first).mean() < 5.0
+    has_video, has_audio, duration = media_streams(out / f"{stem}_sample0.mp4")
+    assert has_video and has_audio
+    assert duration == pytest.approx(len(first) / 20.0, abs=0.25)
+
+
+def test_generate_bad_inputs_give_clear_errors(trained_run, speech_file, tmp_path, capsys):
+    assert main([f"ckpt={trained_run}", f"audio={tmp_path / 'missing.wav'}", f"out={tmp_path / 'o'}"]) == 2
+    assert "missing.wav" in capsys.readouterr().err
+    assert main([f"ckpt={tmp_path / 'nowhere'}", f"audio={speech_file}"]) == 2
+    assert "checkpoint not found" in capsys.readouterr().err
+    assert main([f"audio={speech_file}", "bogus=1"]) == 2
+    assert "unknown argument" in capsys.readouterr().err
+    not_a_checkpoint = tmp_path / "x.ckpt"
+    not_a_checkpoint.write_text("hello")
+    assert main([f"ckpt={not_a_checkpoint}", f"audio={speech_file}"]) == 2
+    assert "x.ckpt" in capsys.readouterr().err
+    text = tmp_path / "notes.wav"
+    text.write_text("not audio")
+    assert main([f"ckpt={trained_run}", f"audio={text}", f"out={tmp_path / 'o2'}"]) == 2
+    assert "notes.wav" in capsys.readouterr().err
+    assert not (tmp_path / "o2").exists() or not any((tmp_path / "o2").iterdir())
