@@ -47,7 +47,10 @@ baseline:
 # kept under ${paths.log_dir}/trained/<signature>/.
 reuse_trained: true
 
-# Resume a run: the path of a checkpoint to continue from (Lightning restores optimizers and step counts).
+# Resume a killed run: `resume=<its run folder>` continues from its checkpoints/last.ckpt (or give the file as
+# ckpt_path=...). Optimizer states, iteration counts, the RNG state and the batch stream are restored, so the
+# result matches an uninterrupted run (tests/test_reliability.py). The continued run writes to a new folder.
+resume: null
 ckpt_path: null
 
 # Evaluation at the end of training (test split).

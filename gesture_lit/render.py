@@ -127,7 +127,7 @@ def _as_frames(positions: np.ndarray, n_joints: int, source: str) -> np.ndarray:
 
 
 class StickFigure:
-    """One reusable figure: two panels, the bones as three line artists (left, right, centre) per panel.
+    """One reusable figure: two panels, the bones as a line artist per side (left, right, centre) and panel.
 
     positions: (T, J, 3); bones: (parent, child) index pairs; names: the J joint names (for colours).
     The view limits are fixed from the whole motion, so the figure does not jump between frames.

@@ -26,6 +26,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.eval.evaluate import evaluate_model, ground_truth_kde, speed_histogram_figures
+from gesture_lit.models.base import TrainingDiverged
 
 log = logging.getLogger(__name__)
 
@@ -47,9 +48,12 @@ def write_json_atomic(path: Path, data: dict) -> None:
 
 
 def record_failure(output_dir: Path, error: BaseException) -> None:
-    """metrics.json for a job that crashed: status failed, the error, and its traceback in error.txt."""
+    """metrics.json for a job that crashed: status failed, the error, and its traceback in error.txt
+    (a metrics.json that already records this failure, with more detail, is kept)."""
     output_dir.mkdir(parents=True, exist_ok=True)
     (output_dir / "error.txt").write_text("".join(traceback.format_exception(error)))
+    if isinstance(error, TrainingDiverged) and (output_dir / "metrics.json").is_file():
+        return
     write_json_atomic(
         output_dir / "metrics.json",
         {"status": "failed", "error": f"{type(error).__name__}: {error}", "problems": [str(error)]},
@@ -57,7 +61,10 @@ def record_failure(output_dir: Path, error: BaseException) -> None:
 
 
 def build_datamodule(cfg: DictConfig):
-    datamodule = instantiate(cfg.data, _recursive_=True)
+    # One epoch per dev evaluation unless set: checkpoints are then written at epoch ends, where a resumed run
+    # picks up exactly (a new epoch, its batches seeded by the epoch number).
+    iterations_per_epoch = cfg.data.get("iterations_per_epoch") or int(cfg.trainer.val_check_interval)
+    datamodule = instantiate(cfg.data, iterations_per_epoch=iterations_per_epoch)
     datamodule.prepare_data()
     datamodule.setup()
     return datamodule
@@ -191,7 +198,21 @@ def table_row(cfg: DictConfig, model) -> str:
 
 def reuse_allowed(cfg: DictConfig) -> bool:
     strategy = str(cfg.trainer.get("strategy", ""))
-    return bool(cfg.get("reuse_trained", True)) and "ddp" not in strategy and cfg.get("ckpt_path") is None
+    resuming = cfg.get("ckpt_path") is not None or cfg.get("resume") is not None
+    return bool(cfg.get("reuse_trained", True)) and "ddp" not in strategy and not resuming
+
+
+def resume_checkpoint(cfg: DictConfig) -> str | None:
+    """The checkpoint to continue from: `ckpt_path`, or `resume=<run folder>`'s checkpoints/last.ckpt."""
+    if cfg.get("ckpt_path"):
+        path = Path(cfg.ckpt_path)
+    elif cfg.get("resume"):
+        path = Path(cfg.resume) / "checkpoints" / "last.ckpt"
+    else:
+        return None
+    if not path.is_file():
+        raise FileNotFoundError(f"resume: no checkpoint at {path}")
+    return str(path)
 
 
 def fit(cfg: DictConfig, datamodule, output_dir: Path):
@@ -200,7 +221,20 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path):
     model = build_model(cfg, datamodule)
     datamodule.batches_per_iteration = getattr(model, "batches_per_iteration", 1)
     trainer = build_trainer(cfg, model, output_dir)
-    trainer.fit(model, datamodule=datamodule, ckpt_path=cfg.get("ckpt_path"))
+    try:
+        trainer.fit(model, datamodule=datamodule, ckpt_path=resume_checkpoint(cfg))
+    except TrainingDiverged as error:
+        last_good = output_dir / "checkpoints" / "last.ckpt"
+        write_json_atomic(
+            output_dir / "metrics.json",
+            {
+                "status": "failed",
+                "error": str(error),
+                "problems": [str(error)],
+                "last_good_checkpoint": str(last_good) if last_good.is_file() else None,
+            },
+        )
+        raise
     trainer.save_checkpoint(output_dir / "checkpoints" / "last.ckpt")
     facts = {
         "iterations": model.iteration,

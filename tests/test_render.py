@@ -99,8 +99,8 @@ def test_real_speech_recording_as_sound_track(ffmpeg, positions, real_data_dir, 
 def test_frames_show_the_motion(positions):
     """The drawn frames differ where the figure moves, and the left arm is drawn in the left colour."""
     joints = np.asarray(positions).reshape(40, 11, 3)
-    figure = render.StickFigure(joints, render._bone_indices(default_bones(UPPER_BODY_JOINTS), UPPER_BODY_JOINTS),
-                                UPPER_BODY_JOINTS, 20.0, SIZE)  # fmt: skip
+    bones = render._bone_indices(default_bones(UPPER_BODY_JOINTS), UPPER_BODY_JOINTS)
+    figure = render.StickFigure(joints, bones, UPPER_BODY_JOINTS, fps=20.0, size=SIZE)
     first = figure.draw(0).copy()
     assert first.shape == (160, 320, 3) and first.dtype == np.uint8
     moving = np.abs(joints[1:] - joints[:-1]).sum(axis=(1, 2))

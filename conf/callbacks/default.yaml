@@ -1,8 +1,10 @@
-# Checkpoints are written after each dev evaluation (every trainer.val_check_interval iterations).
+# Checkpoints are written at the end of each epoch, which is one dev evaluation (trainer.val_check_interval
+# iterations) long; Lightning writes them through a temporary file, so a kill never leaves a truncated one.
 last_checkpoint:
   _target_: lightning.pytorch.callbacks.ModelCheckpoint
   dirpath: ${paths.output_dir}/checkpoints
   filename: last
+  save_on_train_epoch_end: true
   monitor: null
   save_top_k: 1
   enable_version_counter: false
@@ -10,6 +12,7 @@ best_checkpoint:        # the generator with the best dev KDE log-likelihood so 
   _target_: lightning.pytorch.callbacks.ModelCheckpoint
   dirpath: ${paths.output_dir}/checkpoints
   filename: best
+  save_on_train_epoch_end: true
   monitor: val/kde
   mode: max
   save_top_k: 1

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 import lightning as L
@@ -155,6 +155,7 @@ class RandomBatchSampler(Sampler[list[int]]):
         batches_per_iteration: int = 1,
         iterations_per_epoch: int | None = None,
         seed: int = 0,
+        epoch_source: Callable[[], int] | None = None,
     ):
         if n_sequences < 1:
             raise ValueError("RandomBatchSampler needs at least one sequence")
@@ -163,12 +164,17 @@ class RandomBatchSampler(Sampler[list[int]]):
         self.batches_per_iteration = batches_per_iteration
         self.iterations_per_epoch = iterations_per_epoch or max(1, math.ceil(n_sequences / self.batch_size))
         self.seed = seed
+        # Epoch e draws from the stream seeded by (seed, e). `epoch_source` (the trainer's current epoch) keeps
+        # that true for a resumed run, whose epoch counter is restored only after the loader is built.
+        self.epoch_source = epoch_source
         self.epoch = 0
 
     def __len__(self) -> int:
         return self.iterations_per_epoch
 
     def __iter__(self) -> Iterator[list[int]]:
+        if self.epoch_source is not None:
+            self.epoch = self.epoch_source()
         rng = np.random.default_rng([self.seed, self.epoch])
         self.epoch += 1
         for _ in range(self.iterations_per_epoch):
@@ -334,6 +340,7 @@ class GestureDataModule(L.LightningDataModule):
             self.batches_per_iteration,
             self.iterations_per_epoch,
             seed=self.seed + 1000 * rank,
+            epoch_source=(lambda: self.trainer.current_epoch) if self.trainer is not None else None,
         )
         return DataLoader(
             self.datasets["train"],

@@ -22,6 +22,10 @@ from gesture_lit.eval.kde import kde_log_likelihood
 from gesture_lit.models.networks import length_mask
 
 
+class TrainingDiverged(RuntimeError):
+    """A loss or parameter became NaN or infinite."""
+
+
 class GestureModule(L.LightningModule):
     """Base class; see the module docstring."""
 
@@ -107,6 +111,29 @@ class GestureModule(L.LightningModule):
         experiment.add_figure("dev/wrist_height", figure, global_step=self.iteration)
 
     # -- helpers for subclasses -------------------------------------------------------------------------
+    def check_finite(self, **losses: torch.Tensor) -> None:
+        """Stop with a clear message naming the iteration when a loss is NaN or infinite."""
+        bad = [name for name, value in losses.items() if not torch.isfinite(value).all()]
+        if bad:
+            raise TrainingDiverged(
+                f"training diverged at iteration {self.iteration}: non-finite {', '.join(bad)}"
+            )
+
+    def on_save_checkpoint(self, checkpoint: dict) -> None:
+        # The global torch RNG draws every noise vector of training: with it a resumed run continues the
+        # same random stream as an uninterrupted one (the batch sampler is seeded by epoch).
+        checkpoint["torch_rng_state"] = torch.get_rng_state()
+
+    def on_load_checkpoint(self, checkpoint: dict) -> None:
+        if "torch_rng_state" in checkpoint:
+            self._rng_state_to_restore = checkpoint["torch_rng_state"]
+
+    def on_train_start(self) -> None:
+        state = getattr(self, "_rng_state_to_restore", None)
+        if state is not None:
+            torch.set_rng_state(state)
+            self._rng_state_to_restore = None
+
     @staticmethod
     def grad_norm(parameters) -> float:
         norms = [p.grad.detach().norm() for p in parameters if p.grad is not None]

@@ -316,6 +316,7 @@ class BaselineModule(GestureModule):
                 target = self.motion_encoder(poses)
             loss = ((self.speech_encoder.encode_windows(windows) - target) ** 2).mean()
             optimizer, name = speech_opt, "train/speech_loss"
+        self.check_finite(**{name.split("/")[-1]: loss})
         optimizer.zero_grad()
         self.manual_backward(loss)
         optimizer.step()

@@ -192,7 +192,9 @@ class GanModule(GestureModule):
                     self._discriminator_step(batches[step], opt_d)
                 else:
                     self._discriminator_step(first, opt_d, fake=stats["fake"])
+        self.check_finite(d_loss_real=stats["d_loss_real"], d_loss_fake=stats["d_loss_fake"])
         g_stats = self._generator_step(first, opt_g)
+        self.check_finite(g_loss=g_stats["g_loss"])
         if unroll_steps:
             self.discriminator.load_state_dict(saved_parameters)
             if saved_optimizer is not None:
