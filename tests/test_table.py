@@ -110,7 +110,7 @@ def test_missing_and_failed_jobs_are_marked_and_the_other_rows_keep_their_number
     assert named["Baseline"]["status"] == "failed: RuntimeError: out of memory"
     assert named["Baseline"]["kde_mean"] is None and named["Baseline"]["n_jobs"] == 0
     assert named["Proposed (F=20)**"]["status"] == "failed: mode collapse: G ignores z"
-    assert named["Proposed (F=20)**"]["kde_mean"] is None
+    assert named["Proposed (F=20)**"]["kde_mean"] == -60.0  # scored, then judged failed: numbers shown
     # the unrolled row keeps its surviving seed and says one job is missing
     unrolled = named["Unrolled-CGAN*"]
     assert unrolled["kde_mean"] == -90.0 and unrolled["n_jobs"] == 1

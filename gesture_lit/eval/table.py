@@ -258,15 +258,24 @@ def _ground_truth_row(jobs: list[JobResult], columns: list[str]) -> dict:
     return row
 
 
+def _scored_test(metrics: dict | None) -> dict | None:
+    """The job's test scores when it has them (an ok job, or one judged failed after evaluation)."""
+    test = (metrics or {}).get("test")
+    if isinstance(test, dict) and _is_number(test.get("kde_mean")) and _is_number(test.get("kde_se")):
+        return test
+    return None
+
+
 def table_rows(jobs: list[JobResult]) -> list[dict]:
     """One dict per Table 1 row: the rows of ROW_ORDER (all of them, a row with no job marked missing), then
     rows the paper does not have, in the order their first job came.
 
     Keys: row, kde_mean, kde_se, paper, n_jobs (ok jobs averaged), noise_spread, the motion measures present
     in any job (see MOTION_COLUMNS), status. Numbers are means over the row's ok jobs (kde_se too: the mean
-    of the jobs' standard errors); None where a row has no ok job or the measure is absent.
+    of the jobs' standard errors); a row with no ok job shows the scores of jobs judged failed after their
+    evaluation (status says why); None where nothing was scored or the measure is absent.
     """
-    present = {c for j in jobs if j.status == "ok" for c in motion_measures(j.metrics["test"])}
+    present = {c for j in jobs if (t := _scored_test(j.metrics)) for c in motion_measures(t)}
     columns = BASE_COLUMNS + [c for c in MOTION_COLUMNS if c in present] + ["status"]
 
     by_row: dict[str, list[JobResult]] = {}
@@ -283,6 +292,10 @@ def table_rows(jobs: list[JobResult]) -> list[dict]:
         ok_tests = [j.metrics["test"] for j in row_jobs if j.status == "ok"]
         row = {c: None for c in columns}
         row.update(row=name, paper=PAPER_TABLE1.get(name), n_jobs=len(ok_tests), status=_row_status(row_jobs))
+        if not ok_tests:
+            # A run the training script judged failed (collapse, D wins) was still scored: show its numbers
+            # beside the failure, which the status column states.
+            ok_tests = [t for j in row_jobs if j.status == "failed" and (t := _scored_test(j.metrics))]
         row["kde_mean"] = _mean([float(t["kde_mean"]) for t in ok_tests])
         row["kde_se"] = _mean([float(t["kde_se"]) for t in ok_tests])
         row["noise_spread"] = _mean(
