@@ -143,6 +143,7 @@ EVALUATION_ONLY_KEYS = (
     "logger",
     "callbacks",
     "ckpt_path",
+    "resume",
     "task_name",
     "torch_threads",
     "reuse_trained",
@@ -280,8 +281,22 @@ def fit_or_reuse(cfg: DictConfig, datamodule, output_dir: Path):
     return model, trainer, {**facts, "checkpoint_source": "trained"}
 
 
+INTEGER_KEYS = ("seed", "trainer.max_steps", "trainer.val_check_interval")
+
+
+def check_config(cfg: DictConfig) -> None:
+    """Fail at once, naming the key, on values that would otherwise fail late (after feature extraction)."""
+    for key in INTEGER_KEYS:
+        value = OmegaConf.select(cfg, key)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"{key} must be an integer, got {value!r}")
+    if cfg.trainer.max_steps < 1 or cfg.trainer.val_check_interval < 1:
+        raise ValueError("trainer.max_steps and trainer.val_check_interval must be >= 1 iteration")
+
+
 def train(cfg: DictConfig) -> dict:
     """Fit (or reuse) the configured model, evaluate it on the test split and write `metrics.json`."""
+    check_config(cfg)
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
     if cfg.get("torch_threads") is not None:

@@ -1,23 +1,25 @@
 """Property tests of the BVH reader and writer (`gesture_lit.data.bvh`).
 
-Random skeletons (1-12 joints, any tree shape, several roots now and then, End Sites), channel layouts (0, 3 or
-6 channels, any order, position channels on any joint), 1-20 frames and random frame times are written as BVH
-text by this file's own writer, with varied layout (indentation, brace placement, line endings, channel-name
-case). Properties:
+Random skeletons (1-12 joints, any tree shape, several roots now and then, End Sites), channel layouts (0, 3
+or 6 channels, any order, position channels on any joint), 1-20 frames and random frame times are written as
+BVH text by this file's own writer, with varied layout (indentation, brace placement, line endings,
+channel-name case). Properties:
 
 - a valid file loads with exactly the written names, parents, channels, OFFSETs, frame time and motion values,
   gives finite positions of shape (T, J, 3), and re-saves and re-loads to the same skeleton and motion (to the
   writer's 6 decimals);
 - a corrupted file (lines deleted or duplicated, truncated, numbers replaced with nan / inf / words, braces
-  dropped, the Frames count changed, garbage text or bytes inserted) or random bytes either loads, or raises
-  ValueError naming the file; never any other exception.
+  dropped, the Frames count or Frame Time changed, garbage text or bytes inserted) or random bytes either
+  loads, or raises ValueError naming the file, without a warning; never any other exception.
 
 The slow versions run the same properties with many more examples.
 """
 
+import random
 import re
 import string
 import tempfile
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,7 +33,7 @@ from gesture_lit.data.bvh import POSITION_CHANNELS, ROTATION_CHANNELS, Bvh, load
 ALL_CHANNELS = POSITION_CHANNELS + ROTATION_CHANNELS
 NAME_CHARACTERS = string.ascii_letters + string.digits + "_:-."
 
-FAST = settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+FAST = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 SLOW = settings(max_examples=2000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -160,7 +162,8 @@ def check_round_trip(case: Case) -> None:
         again = load_bvh(resaved)
         assert_skeleton(again, case)
         assert again.n_frames == bvh.n_frames
-        np.testing.assert_allclose(again.motion, bvh.motion, rtol=0, atol=5e-7)  # save_bvh writes 6 decimals
+        # save_bvh writes 6 decimals: half a unit of the last one, plus the slack of a decimal tie in binary
+        np.testing.assert_allclose(again.motion, bvh.motion, rtol=0, atol=5e-7 * (1 + 1e-6))
         assert sorted(p.name for p in Path(folder).iterdir()) == ["case.bvh", "resaved.bvh"]  # no temp files
 
 
@@ -202,42 +205,50 @@ MUTATIONS = [
     "replace number",
     "drop brace",
     "change Frames",
+    "change Frame Time",
     "insert text",
     "insert bytes",
 ]
 
 
-def mutate(data: st.DataObject, text: bytes, mutation: str) -> bytes:
-    """`text` with one hypothesis-chosen corruption of the kind `mutation`."""
+def mutate(text: bytes, mutation: str, place, draw) -> bytes:
+    """`text` with one corruption of the kind `mutation`.
+
+    place: a random.Random choosing where; draw: hypothesis's draw, choosing what. Places come from a Random
+    seeded by hypothesis because hypothesis's own integers favour the ends of their range, which would mostly
+    break the HIERARCHY line.
+    """
     if mutation in ("delete line", "duplicate line"):
         lines = text.split(b"\n")
-        k = data.draw(st.integers(0, len(lines) - 1))
-        return b"\n".join(
-            lines[:k] + lines[k + 1 :] if mutation == "delete line" else lines[: k + 1] + lines[k:]
-        )
+        k = place.randrange(len(lines))
+        kept = lines[:k] + lines[k + 1 :] if mutation == "delete line" else lines[: k + 1] + lines[k:]
+        return b"\n".join(kept)
     if mutation == "truncate":
-        return text[: data.draw(st.integers(0, max(len(text) - 1, 0)))]
+        return text[: place.randrange(max(len(text), 1))]
     if mutation == "replace number":
-        spans = [m.span() for m in NUMBER.finditer(text.decode("utf-8", "replace"))]
+        decoded = text.decode("utf-8", "replace")
+        spans = [m.span() for m in NUMBER.finditer(decoded)]
         if not spans:
             return text
-        start, end = data.draw(st.sampled_from(spans))
-        decoded = text.decode("utf-8", "replace")
-        return (decoded[:start] + data.draw(st.sampled_from(BAD_NUMBERS)) + decoded[end:]).encode()
+        start, end = place.choice(spans)
+        return (decoded[:start] + draw(st.sampled_from(BAD_NUMBERS)) + decoded[end:]).encode()
     if mutation == "drop brace":
         braces = [k for k, byte in enumerate(text) if byte in b"{}"]
         if not braces:
             return text
-        k = data.draw(st.sampled_from(braces))
+        k = place.choice(braces)
         return text[:k] + text[k + 1 :]
     if mutation == "change Frames":
-        count = data.draw(st.sampled_from(["0", "1", "2", "19", "21", "40", "-1", "1.5", "", "x"]))
+        count = draw(st.sampled_from(["0", "1", "2", "19", "21", "40", "-1", "1.5", "", "x"]))
         return re.sub(rb"Frames:[ \t]*\d+", b"Frames: " + count.encode(), text, count=1)
-    k = data.draw(st.integers(0, len(text)))
+    if mutation == "change Frame Time":
+        seconds = draw(st.sampled_from(["0", "-0.05", "5e-324", "1e-310", "1e300", "nan", "inf", "", "x"]))
+        return re.sub(rb"Frame Time:[ \t]*\S+", b"Frame Time: " + seconds.encode(), text, count=1)
+    k = place.randrange(len(text) + 1)
     if mutation == "insert text":
-        garbage = data.draw(st.text(max_size=12)).encode("utf-8", "surrogatepass")
+        garbage = draw(st.text(max_size=12)).encode("utf-8", "surrogatepass")
     else:
-        garbage = data.draw(st.binary(min_size=1, max_size=12))
+        garbage = draw(st.binary(min_size=1, max_size=12))
     return text[:k] + garbage + text[k:]
 
 
@@ -246,7 +257,9 @@ def check_loads_or_names_the_file(content: bytes) -> None:
         path = Path(folder) / "corrupt.bvh"
         path.write_bytes(content)
         try:
-            bvh = load_bvh(path)
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")  # one clear error, no warnings on the way
+                bvh = load_bvh(path)
         except ValueError as error:
             assert str(path) in str(error), f"error does not name the file: {error}"
             return
@@ -261,8 +274,9 @@ def check_loads_or_names_the_file(content: bytes) -> None:
 def check_corrupted(data: st.DataObject) -> None:
     case = data.draw(bvh_cases())
     content = case.text.encode()
+    place = random.Random(data.draw(st.integers(0, 2**32 - 1)))
     for mutation in data.draw(st.lists(st.sampled_from(MUTATIONS), min_size=1, max_size=3)):
-        content = mutate(data, content, mutation)
+        content = mutate(content, mutation, place, data.draw)
     check_loads_or_names_the_file(content)
 
 
@@ -307,24 +321,30 @@ def test_the_mutations_do_corrupt():
         b"\tEnd Site\n\t{\n\t\tOFFSET 0 1 0\n\t}\n}\nMOTION\nFrames: 2\nFrame Time: 0.05\n1 2 3\n4 5 6\n"
     )
 
-    class Fixed:  # stands in for hypothesis's data object: always draws the given choice
+    class Fixed:  # stands in for the Random and for hypothesis's draw: hands out the given choices
         def __init__(self, *choices):
             self.choices = list(choices)
 
-        def draw(self, strategy):
+        def randrange(self, stop):
             return self.choices.pop(0)
 
+        choice = draw = randrange
+
+    def corrupt(mutation, *choices):
+        fixed = Fixed(*choices)
+        return mutate(text, mutation, fixed, fixed.draw)
+
+    frame_1 = text.index(b"4 5")
     corrupted = {
-        "delete line": mutate(Fixed(3), text, "delete line"),  # the root's OFFSET
-        "duplicate line": mutate(Fixed(14), text, "duplicate line"),  # a frame line
-        "truncate": mutate(Fixed(len(text) - 4), text, "truncate"),
-        "replace number": mutate(
-            Fixed((text.index(b"4 5"), text.index(b"4 5") + 1), "nan"), text, "replace number"
-        ),
-        "drop brace": mutate(Fixed(text.index(b"{")), text, "drop brace"),
-        "change Frames": mutate(Fixed("21"), text, "change Frames"),
-        "insert text": mutate(Fixed(0, "abc "), text, "insert text"),
-        "insert bytes": mutate(Fixed(text.index(b"1 2"), b"\xff\x00"), text, "insert bytes"),
+        "delete line": corrupt("delete line", 3),  # the root's OFFSET
+        "duplicate line": corrupt("duplicate line", 14),  # a frame line
+        "truncate": corrupt("truncate", len(text) - 4),
+        "replace number": corrupt("replace number", (frame_1, frame_1 + 1), "nan"),
+        "drop brace": corrupt("drop brace", text.index(b"{")),
+        "change Frames": corrupt("change Frames", "21"),
+        "change Frame Time": corrupt("change Frame Time", "5e-324"),  # 1 / 5e-324 frames a second is inf
+        "insert text": corrupt("insert text", 0, "abc "),
+        "insert bytes": corrupt("insert bytes", text.index(b"1 2"), b"\xff\x00"),
     }
     assert sorted(corrupted) == sorted(MUTATIONS)
     with tempfile.TemporaryDirectory() as folder:

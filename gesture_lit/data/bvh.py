@@ -70,7 +70,7 @@ class Bvh:
         n_channels = sum(len(j.channels) for j in joints)
         if motion.ndim != 2 or motion.shape[1] != n_channels:
             raise ValueError(f"{source}: motion has shape {motion.shape}, expected (T, {n_channels})")
-        if not (np.isfinite(frame_time) and frame_time > 0):
+        if not _valid_frame_time(frame_time):
             raise ValueError(f"{source}: frame_time must be a positive number of seconds, got {frame_time}")
         self.joints = joints
         self.frame_time = float(frame_time)
@@ -116,6 +116,11 @@ class Bvh:
         return (
             f"Bvh(path={self.path!r}, nodes={len(self.joints)}, frames={self.n_frames}, fps={self.fps:.3f})"
         )
+
+
+def _valid_frame_time(seconds: float) -> bool:
+    """Positive and finite, with a finite frame rate (1 / 5e-324 overflows to inf)."""
+    return bool(np.isfinite(seconds) and seconds > 0 and np.isfinite(1.0 / seconds))
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -308,7 +313,7 @@ def _parse_motion(lines: list[str], motion_line: int, n_channels: int, path: str
         frame_time = float(match.group(1))
     except ValueError:
         frame_time = float("nan")
-    if not (np.isfinite(frame_time) and frame_time > 0):
+    if not _valid_frame_time(frame_time):
         raise ValueError(
             f"{path}, line {i + 1}: 'Frame Time:' must be a positive number of seconds, "
             f"found {match.group(1)!r}"
@@ -316,7 +321,8 @@ def _parse_motion(lines: list[str], motion_line: int, n_channels: int, path: str
 
     first_frame_line = i + 1
     frame_lines = lines[first_frame_line:]
-    if n_frames > 0 and n_channels > 0:
+    # With no frame line at all, loadtxt would warn ("input contained no data") before the error below.
+    if n_frames > 0 and n_channels > 0 and any(line.strip() for line in frame_lines):
         # Fast path: numpy's C parser. Anything unexpected falls through to the line-by-line diagnosis.
         try:
             motion = np.loadtxt(frame_lines, dtype=np.float64, comments=None, ndmin=2)

@@ -77,6 +77,14 @@ def extract_utterance(utterance: Utterance, settings: FeatureSettings) -> dict[s
     positions = bvh.positions(translation_channels=settings.translation_channels)[
         :, bvh.index(settings.joints)
     ]
+    # Finite in the file and in float64 is not enough: the features are float32 (max 3.4e38).
+    out_of_range = ~(np.abs(positions) <= np.finfo(np.float32).max)  # inf and NaN included
+    if out_of_range.any():
+        frame, joint, _ = np.argwhere(out_of_range)[0]
+        raise ValueError(
+            f"{utterance.bvh}, frame {frame}: the position of {settings.joints[joint]!r} is not a finite "
+            "float32 number (OFFSETs or position channels too large)"
+        )
     positions = resample(positions, bvh.fps, settings.fps, method=settings.resample_method)
     motion = positions.reshape(len(positions), -1)
 
