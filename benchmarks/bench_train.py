@@ -149,7 +149,7 @@ def main() -> None:
         f"one Algorithm-1 iteration (batch {BATCH}, k_unroll {UNROLL}, paper sizes, 200-600 frames), "
         f"{torch.get_num_threads()} threads:"
     )
-    print(f"  GanModule (batched, packed): {module_seconds:8.2f} s")
+    print(f"  GanModule (batched, masked):  {module_seconds:8.2f} s")
     print(f"  plain per-sequence loop:     {plain_seconds:8.2f} s")
     print(f"  ratio plain / GanModule:     {plain_seconds / module_seconds:8.2f}x")
 

@@ -160,8 +160,13 @@ EVALUATION_ONLY_KEYS = (
 EVALUATION_MODEL_KEYS = ("eval_noise", "chunk_frames", "p_repeat")
 
 
+# Part of every training signature: bump it when a change to the training code changes what a given config
+# trains (stored models of the old code are then not reused).
+TRAINING_CODE_VERSION = 2
+
+
 def training_signature(cfg: DictConfig) -> str:
-    """A digest of everything that determines the trained weights (data, model, training, seed)."""
+    """A digest of everything that determines the trained weights (data, model, training, seed, code version)."""
     tree = OmegaConf.to_container(cfg, resolve=True)
     for dotted in EVALUATION_ONLY_KEYS:
         *parents, leaf = dotted.split(".")
@@ -171,6 +176,7 @@ def training_signature(cfg: DictConfig) -> str:
         if isinstance(node, dict):
             node.pop(leaf, None)
     tree.get("data", {}).pop("cache_dir", None)  # where features are cached does not change them
+    tree["training_code_version"] = TRAINING_CODE_VERSION
     return hashlib.sha256(json.dumps(tree, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 

@@ -202,3 +202,18 @@ def test_masked_mean_gradient_only_on_real_frames():
     n_real = 6 * 3
     expected = mask.unsqueeze(-1).expand(2, 4, 3).float() / n_real
     torch.testing.assert_close(values.grad, expected)
+
+
+def test_length_buckets_give_the_same_output_as_one_padded_batch():
+    from gesture_lit.models.networks import _MaskedBiLSTM
+
+    torch.manual_seed(0)
+    lstm = _MaskedBiLSTM(5, 7, num_layers=2, dropout=0.0, bucket_size=3)
+    lengths = torch.tensor([9, 3, 14, 1, 7, 14, 2, 11, 5, 6])
+    x = torch.randn(len(lengths), 14, 5)
+    bucketed = lstm(x, lengths)
+    lstm.bucket_size = None
+    whole = lstm(x, lengths)
+    for i, length in enumerate(lengths.tolist()):
+        torch.testing.assert_close(bucketed[i, :length], whole[i, :length], atol=1e-6, rtol=0)
+    assert bucketed.shape == whole.shape

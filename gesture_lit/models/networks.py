@@ -84,8 +84,11 @@ class _MaskedBiLSTM(nn.Module):
     5 to 8 times faster on a CPU than packed input (measured here for batch 32, 240 frames).
     """
 
-    def __init__(self, input_size: int, hidden_size: int, num_layers: int, dropout: float):
+    def __init__(
+        self, input_size: int, hidden_size: int, num_layers: int, dropout: float, bucket_size: int = 16
+    ):
         super().__init__()
+        self.bucket_size = bucket_size
         self.forward_layers = nn.ModuleList()
         self.backward_layers = nn.ModuleList()
         for layer in range(num_layers):
@@ -95,7 +98,23 @@ class _MaskedBiLSTM(nn.Module):
         self.dropout = nn.Dropout(dropout)
 
     def forward(self, x: torch.Tensor, lengths_cpu: torch.Tensor) -> torch.Tensor:
-        """(B, T, in), CPU lengths (B,) -> (B, T, 2 * hidden_size); values at padded frames are arbitrary."""
+        """(B, T, in), CPU lengths (B,) -> (B, T, 2 * hidden_size); values at padded frames are arbitrary.
+
+        Batches larger than `bucket_size` run in buckets of similar length (sorted by length, each trimmed to
+        its longest sequence), so little time goes into padding; results do not depend on the bucketing.
+        """
+        batch_size, max_len = x.shape[:2]
+        if not self.bucket_size or batch_size <= self.bucket_size:
+            return self._run(x, lengths_cpu)
+        order = torch.argsort(lengths_cpu, descending=True)
+        pieces = []
+        for bucket in order.split(self.bucket_size):
+            longest = int(lengths_cpu[bucket].max())
+            out = self._run(x[bucket.to(x.device), :longest], lengths_cpu[bucket])
+            pieces.append(nn.functional.pad(out, (0, 0, 0, max_len - longest)))
+        return torch.cat(pieces)[torch.argsort(order).to(x.device)]
+
+    def _run(self, x: torch.Tensor, lengths_cpu: torch.Tensor) -> torch.Tensor:
         for layer, (forward_lstm, backward_lstm) in enumerate(zip(self.forward_layers, self.backward_layers)):
             if layer > 0:
                 x = self.dropout(x)
