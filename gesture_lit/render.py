@@ -202,6 +202,22 @@ def _temporary_sibling(path: Path) -> Path:
     return path.with_name(f".{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:12]}.tmp{path.suffix}")
 
 
+def frame_strip(
+    positions: np.ndarray,
+    n_frames: int = 6,
+    fps: float = 20.0,
+    joint_names: Sequence[str] = UPPER_BODY_JOINTS,
+    size: tuple[int, int] = (480, 240),
+    title: str | None = None,
+) -> np.ndarray:
+    """`n_frames` evenly spaced frames of a motion side by side: an (H, n_frames * W, 3) uint8 image
+    (for TensorBoard, where a strip of frames stands in for a video)."""
+    positions, pairs, joint_names = _prepare(positions, fps, joint_names, None, None, "frame strip")
+    figure = StickFigure(positions, pairs, joint_names, fps, size, title)
+    frames = np.linspace(0, len(positions) - 1, n_frames).round().astype(int)
+    return np.concatenate([figure.draw(int(f)).copy() for f in frames], axis=1)
+
+
 def render_still(
     positions: np.ndarray,
     path_png,

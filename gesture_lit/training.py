@@ -330,6 +330,7 @@ def train(cfg: DictConfig) -> dict:
     samples, real = metrics["test"].pop("_samples"), metrics["test"].pop("_real")
     figures = speed_histogram_figures(samples[next(iter(samples))], real, datamodule, metrics["row"])
     save_figures(figures, output_dir / "figures", trainer)
+    log_clip(samples[next(iter(samples))][0], datamodule, trainer, metrics["row"])
     metrics["figures"] = sorted(str(p) for p in (output_dir / "figures").glob("*.png"))
     metrics["problems"] = diagnose(metrics, metrics["train"], model.is_generative, cfg.eval.collapse_fraction)
     if metrics["problems"]:
@@ -361,6 +362,21 @@ def save_figures(figures: dict, folder: Path, trainer) -> None:
         for experiment in experiments:
             if hasattr(experiment, "add_figure"):
                 experiment.add_figure(f"test/speed_{name}", figure, global_step=0, close=False)
+
+
+def log_clip(motion, datamodule, trainer, label: str) -> None:
+    """A strip of frames of the first test utterance's generated motion, as a TensorBoard image."""
+    if trainer is None:
+        return
+    from gesture_lit.render import frame_strip
+
+    strip = frame_strip(
+        motion, fps=datamodule.settings.fps, joint_names=list(datamodule.settings.joints), title=label
+    )
+    for logger in trainer.loggers:
+        experiment = getattr(logger, "experiment", None)
+        if hasattr(experiment, "add_image"):
+            experiment.add_image("test/generated_frames", strip, global_step=0, dataformats="HWC")
 
 
 def _flatten(tree: dict, prefix: str = "") -> dict:

@@ -22,7 +22,16 @@ def test_each_model_config_trains_and_writes_metrics(model, tmp_path, shared_cac
     assert written["test"]["n_sequences"] == 2
     assert len(written["test"]["kde_per_seed"]) == 2
     assert (tmp_path / "checkpoints" / "last.ckpt").is_file()
-    assert list((tmp_path / "tb").glob("events.out.tfevents.*"))
+    events = list((tmp_path / "tb").glob("events.out.tfevents.*"))
+    assert events
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    tags = set()
+    for event_file in events:
+        accumulator = EventAccumulator(str(event_file))
+        accumulator.Reload()
+        tags |= set(accumulator.Tags()["images"])
+    assert {"test/generated_frames", "test/speed_wrists"} <= tags
     checkpoint = torch.load(tmp_path / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
     assert checkpoint["config"]["model"]["_target_"] == cfg.model._target_
     assert "GestureDataModule" in checkpoint and "scalers" in checkpoint["GestureDataModule"]
