@@ -219,19 +219,20 @@ def _rotation_order(joint: BvhJoint) -> str | None:
     return order if sorted(order) == ["X", "Y", "Z"] else None
 
 
-def _as_frames(positions: np.ndarray, n_joints: int) -> np.ndarray:
-    """(T, 3 J) or (T, J, 3) -> (T, J, 3) float64, checked."""
+def as_joint_frames(positions: np.ndarray, n_joints: int, source: str = "input") -> np.ndarray:
+    """(T, 3 J) or (T, J, 3) -> (T, J, 3) float64, checked (shape, at least one frame, finite); errors start
+    with `source`."""
     positions = np.asarray(positions, dtype=np.float64)
     if positions.ndim == 2 and positions.shape[1] == 3 * n_joints:
         positions = positions.reshape(len(positions), n_joints, 3)
     if positions.ndim != 3 or positions.shape[1:] != (n_joints, 3) or len(positions) == 0:
         raise ValueError(
-            f"positions have shape {positions.shape}, expected (T, {3 * n_joints}) or (T, {n_joints}, 3) "
+            f"{source}: positions have shape {positions.shape}, expected (T, {3 * n_joints}) or (T, {n_joints}, 3) "
             f"with T >= 1 for {n_joints} joints"
         )
     if not np.all(np.isfinite(positions)):
         frame = int(np.argwhere(~np.isfinite(positions))[0, 0])
-        raise ValueError(f"positions are not all finite (first bad value in frame {frame})")
+        raise ValueError(f"{source}: positions are not all finite (first bad value in frame {frame})")
     return positions
 
 
@@ -259,7 +260,7 @@ def positions_to_bvh(
     if not (np.isfinite(fps) and fps > 0):
         raise ValueError(f"fps must be a positive number, got {fps}")
     generated = template.index(joint_names)
-    targets = _as_frames(positions, len(joint_names))
+    targets = as_joint_frames(positions, len(joint_names))
     joints = template.joints
     n_frames, n_nodes = len(targets), len(joints)
 
@@ -443,7 +444,7 @@ def position_error(bvh: Bvh, positions: np.ndarray, joint_names: Sequence[str] =
     "worst_joint" (the name of the joint with the largest error).
     """
     joint_names = list(joint_names)
-    targets = _as_frames(positions, len(joint_names))
+    targets = as_joint_frames(positions, len(joint_names))
     if bvh.n_frames != len(targets):
         raise ValueError(
             f"{bvh.path or '<in-memory BVH>'}: {bvh.n_frames} frames, positions have {len(targets)}"

@@ -35,6 +35,7 @@ from tqdm.auto import tqdm
 
 from gesture_lit.data.bvh import Bvh, forward_kinematics, load_bvh, resample
 from gesture_lit.data.synthetic import UPPER_BODY_JOINTS
+from gesture_lit.export import as_joint_frames
 
 UPPER_BODY_CHAINS = [
     ["Spine", "Spine1", "Neck", "Head", "Head_End"],
@@ -107,21 +108,6 @@ def _side(name: str) -> str:
     return "centre"
 
 
-def _as_frames(positions: np.ndarray, n_joints: int, source: str) -> np.ndarray:
-    positions = np.asarray(positions, dtype=np.float64)
-    if positions.ndim == 2 and positions.shape[1] == 3 * n_joints:
-        positions = positions.reshape(len(positions), n_joints, 3)
-    if positions.ndim != 3 or positions.shape[1:] != (n_joints, 3) or len(positions) == 0:
-        raise ValueError(
-            f"{source}: positions have shape {positions.shape}, expected (T, {3 * n_joints}) or "
-            f"(T, {n_joints}, 3) with T >= 1 for {n_joints} joints"
-        )
-    if not np.all(np.isfinite(positions)):
-        frame = int(np.argwhere(~np.isfinite(positions))[0, 0])
-        raise ValueError(f"{source}: positions are not all finite (first bad value in frame {frame})")
-    return positions
-
-
 # ----------------------------------------------------------------------------------------------------------
 # Drawing
 
@@ -187,7 +173,7 @@ class StickFigure:
 
 def _prepare(positions, fps, joint_names, bones, max_seconds, source):
     joint_names = list(joint_names)
-    positions = _as_frames(positions, len(joint_names), source)
+    positions = as_joint_frames(positions, len(joint_names), source)
     if not (np.isfinite(fps) and fps > 0):
         raise ValueError(f"{source}: fps must be a positive number, got {fps}")
     if max_seconds is not None:

@@ -13,8 +13,6 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import os
-import tempfile
 import zipfile
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -23,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
+from gesture_lit.atomic import atomic_open
 from gesture_lit.data.bvh import load_bvh, resample
 from gesture_lit.data.corpus import Utterance
 from gesture_lit.data.features import align, load_sound, mfcc_from_sound, prosody_from_sound
@@ -145,18 +144,9 @@ class FeatureCache:
 
     def save(self, key: str, arrays: dict[str, np.ndarray]) -> Path:
         """Write atomically: a temporary file in the same folder, flushed, then renamed over the final name."""
-        self.root.mkdir(parents=True, exist_ok=True)
         final = self.path(key)
-        fd, tmp_name = tempfile.mkstemp(dir=self.root, prefix=f".{key}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez(f, **{k: arrays[k] for k in ARRAY_KEYS})
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp_name, final)
-        except BaseException:
-            Path(tmp_name).unlink(missing_ok=True)
-            raise
+        with atomic_open(final, "wb") as handle:
+            np.savez(handle, **{k: arrays[k] for k in ARRAY_KEYS})
         return final
 
 

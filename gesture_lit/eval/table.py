@@ -22,12 +22,13 @@ import math
 import os
 import re
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
+
+from gesture_lit.atomic import write_text_atomic
 
 # Mean log-likelihood of the test set, Wu et al. 2021, Table 1 (Takeuchi corpus). The * rows generate with
 # one noise vector per sequence, the ** rows with variating noise (Algorithm 2) of chunk length F.
@@ -346,21 +347,6 @@ def format_csv(rows: list[dict]) -> str:
     writer.writeheader()
     writer.writerows({k: ("" if v is None else v) for k, v in row.items()} for row in rows)
     return buffer.getvalue()
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write through a temporary file in the same folder and a rename: a reader never sees half a file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def write_table(rows: list[dict], out_dir: str | os.PathLike) -> tuple[Path, Path]:
