@@ -19,23 +19,7 @@ import torch
 from torch import nn
 
 from gesture_lit.models.base import GestureModule
-from gesture_lit.models.networks import length_mask, masked_mean
-
-
-def _check_frames(name: str, x: torch.Tensor, feature_dim: int) -> None:
-    if x.dim() != 3 or x.shape[-1] != feature_dim:
-        raise ValueError(f"baseline.py: {name} must have shape (B, T, {feature_dim}), got {tuple(x.shape)}")
-
-
-def _check_lengths(lengths: torch.Tensor, batch_size: int, max_len: int) -> None:
-    if lengths.dim() != 1 or lengths.shape[0] != batch_size:
-        raise ValueError(f"baseline.py: lengths must have shape ({batch_size},), got {tuple(lengths.shape)}")
-    if lengths.dtype.is_floating_point or lengths.dtype == torch.bool:
-        raise ValueError(f"baseline.py: lengths must be an integer tensor, got dtype {lengths.dtype}")
-    if batch_size > 0 and (int(lengths.min()) < 1 or int(lengths.max()) > max_len):
-        raise ValueError(
-            f"baseline.py: every length must be in [1, {max_len}] (the padded T), got {lengths.tolist()}"
-        )
+from gesture_lit.models.networks import check_frames, check_lengths, length_mask, masked_mean
 
 
 class MotionEncoder(nn.Module):
@@ -158,8 +142,8 @@ class SpeechEncoder(nn.Module):
         return self.out(last_state[-1])
 
     def forward(self, speech: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
-        _check_frames("speech", speech, self.speech_dim)
-        _check_lengths(lengths, speech.shape[0], speech.shape[1])
+        check_frames("speech", speech, self.speech_dim, where="baseline.py")
+        check_lengths(lengths, speech.shape[0], speech.shape[1], where="baseline.py")
         mask = length_mask(lengths, speech.shape[1])
         windows = speech_windows(speech, lengths, self.context, self.silence)[mask]  # (N, context, F)
         if self.training:
@@ -272,8 +256,10 @@ class BaselineModule(GestureModule):
             if key not in batch:
                 raise KeyError(f"baseline.py: batch has no key {key!r} (keys: {sorted(batch)})")
         speech, lengths = batch[self.speech_feature], batch["lengths"]
-        _check_frames(f"batch[{self.speech_feature!r}]", speech, self.speech_encoder.speech_dim)
-        _check_lengths(lengths, speech.shape[0], speech.shape[1])
+        check_frames(
+            f"batch[{self.speech_feature!r}]", speech, self.speech_encoder.speech_dim, where="baseline.py"
+        )
+        check_lengths(lengths, speech.shape[0], speech.shape[1], where="baseline.py")
         return speech, lengths, length_mask(lengths, speech.shape[1])
 
     def _motion(self, batch: dict, speech: torch.Tensor) -> torch.Tensor:
@@ -281,7 +267,7 @@ class BaselineModule(GestureModule):
         if "motion" not in batch:
             raise KeyError(f"baseline.py: batch has no key 'motion' (keys: {sorted(batch)})")
         motion = batch["motion"]
-        _check_frames("batch['motion']", motion, self.pose_dim)
+        check_frames("batch['motion']", motion, self.pose_dim, where="baseline.py")
         if motion.shape[:2] != speech.shape[:2]:
             raise ValueError(
                 f"baseline.py: batch[{self.speech_feature!r}] {tuple(speech.shape)} and batch['motion'] "

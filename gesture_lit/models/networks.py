@@ -44,23 +44,27 @@ def masked_mean(values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     return total / mask.sum().clamp(min=1).to(values.dtype)
 
 
-def _check_lengths(lengths: torch.Tensor, batch_size: int, max_len: int) -> torch.Tensor:
-    """Validate (B,) integer lengths in [1, max_len]; return them as a CPU int64 tensor for packing."""
+def check_lengths(
+    lengths: torch.Tensor, batch_size: int, max_len: int, where: str = "networks.py"
+) -> torch.Tensor:
+    """Validate (B,) integer lengths in [1, max_len]; return them as a CPU int64 tensor. Errors start with
+    `where` (the module that checked)."""
     if lengths.dim() != 1 or lengths.shape[0] != batch_size:
-        raise ValueError(f"networks.py: lengths must have shape ({batch_size},), got {tuple(lengths.shape)}")
+        raise ValueError(f"{where}: lengths must have shape ({batch_size},), got {tuple(lengths.shape)}")
     if lengths.dtype.is_floating_point or lengths.dtype == torch.bool:
-        raise ValueError(f"networks.py: lengths must be an integer tensor, got dtype {lengths.dtype}")
+        raise ValueError(f"{where}: lengths must be an integer tensor, got dtype {lengths.dtype}")
     lengths_cpu = lengths.detach().to("cpu", torch.int64)
     if batch_size > 0 and (lengths_cpu.min() < 1 or lengths_cpu.max() > max_len):
         raise ValueError(
-            f"networks.py: every length must be in [1, {max_len}] (the padded T), got {lengths_cpu.tolist()}"
+            f"{where}: every length must be in [1, {max_len}] (the padded T), got {lengths_cpu.tolist()}"
         )
     return lengths_cpu
 
 
-def _check_frames(name: str, x: torch.Tensor, feature_dim: int) -> None:
+def check_frames(name: str, x: torch.Tensor, feature_dim: int, where: str = "networks.py") -> None:
+    """Validate a (B, T, feature_dim) batch of per-frame features."""
     if x.dim() != 3 or x.shape[-1] != feature_dim:
-        raise ValueError(f"networks.py: {name} must have shape (B, T, {feature_dim}), got {tuple(x.shape)}")
+        raise ValueError(f"{where}: {name} must have shape (B, T, {feature_dim}), got {tuple(x.shape)}")
 
 
 def reverse_within_length(x: torch.Tensor, lengths_cpu: torch.Tensor) -> torch.Tensor:
@@ -162,9 +166,9 @@ class Generator(nn.Module):
         Returns:
             (B, T, pose_dim) poses, zero at padded frames.
         """
-        _check_frames("speech", speech, self.speech_dim)
+        check_frames("speech", speech, self.speech_dim)
         batch_size, max_len, _ = speech.shape
-        lengths_cpu = _check_lengths(lengths, batch_size, max_len)
+        lengths_cpu = check_lengths(lengths, batch_size, max_len)
 
         if noise.dim() == 2 and noise.shape == (batch_size, self.noise_dim):
             z = F.leaky_relu(self.noise_embed(noise), LEAKY_SLOPE)
@@ -218,14 +222,14 @@ class Discriminator(nn.Module):
         Returns:
             (B, T) unnormalised logits (real = high), zero at padded frames.
         """
-        _check_frames("pose", pose, self.pose_dim)
-        _check_frames("speech", speech, self.speech_dim)
+        check_frames("pose", pose, self.pose_dim)
+        check_frames("speech", speech, self.speech_dim)
         if pose.shape[:2] != speech.shape[:2]:
             raise ValueError(
                 f"networks.py: pose {tuple(pose.shape)} and speech {tuple(speech.shape)} differ in (B, T)"
             )
         batch_size, max_len, _ = pose.shape
-        lengths_cpu = _check_lengths(lengths, batch_size, max_len)
+        lengths_cpu = check_lengths(lengths, batch_size, max_len)
 
         p = F.leaky_relu(self.pose_embed(pose), LEAKY_SLOPE)
         s = F.leaky_relu(self.speech_embed(speech), LEAKY_SLOPE)
