@@ -53,6 +53,14 @@ reuse_trained: true
 resume: null
 ckpt_path: null
 
+# What a NaN or infinite loss does: stop (the run is marked failed, its last good checkpoint kept) or
+# rollback (continue from the last good checkpoint with the learning rates x lr_factor, at most
+# max_rollbacks times, then stop).
+divergence:
+  on_nan: stop
+  lr_factor: 0.5
+  max_rollbacks: 3
+
 # Evaluation at the end of training (test split).
 eval:
   seeds: [0, 1, 2, 3, 4]   # generation seeds; the paper averages 5 KDE computations

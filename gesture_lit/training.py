@@ -207,25 +207,52 @@ def resume_checkpoint(cfg: DictConfig) -> str | None:
 
 
 def fit(cfg: DictConfig, datamodule, output_dir: Path):
-    """Train the configured model; returns (model, trainer, facts about the training)."""
+    """Train the configured model; returns (model, trainer, facts about the training).
+
+    On divergence (a non-finite loss) `divergence.on_nan=stop` ends the run failed; `rollback` restarts from
+    the last good checkpoint with the learning rates times `divergence.lr_factor`, at most
+    `divergence.max_rollbacks` times.
+    """
     started = time.time()
-    model = build_model(cfg, datamodule)
-    datamodule.batches_per_iteration = getattr(model, "batches_per_iteration", 1)
-    trainer = build_trainer(cfg, model, output_dir)
-    try:
-        trainer.fit(model, datamodule=datamodule, ckpt_path=resume_checkpoint(cfg))
-    except TrainingDiverged as error:
-        last_good = output_dir / "checkpoints" / "last.ckpt"
-        write_json_atomic(
-            output_dir / "metrics.json",
-            {
-                "status": "failed",
-                "error": str(error),
-                "problems": [str(error)],
-                "last_good_checkpoint": str(last_good) if last_good.is_file() else None,
-            },
-        )
-        raise
+    policy = cfg.get("divergence") or {}
+    rollbacks: list[str] = []
+    ckpt_path = resume_checkpoint(cfg)
+    last_good = output_dir / "checkpoints" / "last.ckpt"
+    while True:
+        model = build_model(cfg, datamodule)
+        model.lr_scale = float(policy.get("lr_factor", 0.5)) ** len(rollbacks)
+        datamodule.batches_per_iteration = getattr(model, "batches_per_iteration", 1)
+        trainer = build_trainer(cfg, model, output_dir)
+        try:
+            trainer.fit(model, datamodule=datamodule, ckpt_path=ckpt_path)
+            break
+        except TrainingDiverged as error:
+            can_roll_back = (
+                policy.get("on_nan", "stop") == "rollback"
+                and len(rollbacks) < int(policy.get("max_rollbacks", 3))
+                and last_good.is_file()
+            )
+            if can_roll_back:
+                rollbacks.append(str(error))
+                log.warning(
+                    "%s; rolling back to %s with learning rates x %s",
+                    error,
+                    last_good,
+                    float(policy.get("lr_factor", 0.5)) ** len(rollbacks),
+                )
+                ckpt_path = str(last_good)
+                continue
+            write_json_atomic(
+                output_dir / "metrics.json",
+                {
+                    "status": "failed",
+                    "error": str(error),
+                    "problems": [str(error)],
+                    "rollbacks": rollbacks,
+                    "last_good_checkpoint": str(last_good) if last_good.is_file() else None,
+                },
+            )
+            raise
     trainer.save_checkpoint(output_dir / "checkpoints" / "last.ckpt")
     facts = {
         "iterations": model.iteration,
@@ -235,6 +262,7 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path):
             k[len("val/") :]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")
         },
         "trained_in": str(output_dir),
+        "rollbacks": rollbacks,
     }
     return model, trainer, facts
 

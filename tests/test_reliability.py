@@ -103,3 +103,30 @@ def test_non_finite_loss_stops_training_and_marks_the_run_failed(tmp_path, share
     assert metrics["status"] == "failed" and "iteration 4" in metrics["error"]
     last_good = torch.load(metrics["last_good_checkpoint"], map_location="cpu", weights_only=True)
     assert last_good["global_step"] == 3 * GanModule(unroll_steps=2).steps_per_iteration
+
+
+def test_rollback_continues_from_the_last_good_checkpoint_with_lower_learning_rates(
+    tmp_path, shared_cache, monkeypatch
+):
+    real_step = GanModule._generator_step
+    diverged = []
+
+    def diverging_once(self, batch, opt_g):
+        stats = real_step(self, batch, opt_g)
+        if self.iteration == 4 and not diverged:
+            diverged.append(self.iteration)
+            stats["g_loss"] = torch.tensor(float("inf"))
+        return stats
+
+    monkeypatch.setattr(GanModule, "_generator_step", diverging_once)
+    cfg = compose_config(
+        [*TINY_RUN, "divergence.on_nan=rollback", "divergence.lr_factor=0.5"], tmp_path, shared_cache
+    )
+    metrics = train(cfg)
+    assert diverged == [4]
+    assert metrics["status"] in ("ok", "failed") and metrics["iterations"] == 30
+    assert len(metrics["rollbacks"]) == 1 and "iteration 4" in metrics["rollbacks"][0]
+    state = torch.load(tmp_path / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=True)
+    for optimizer_state in state["optimizer_states"]:
+        for group in optimizer_state["param_groups"]:
+            assert group["lr"] == pytest.approx(0.5 * group["unscaled_lr"])

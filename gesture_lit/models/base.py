@@ -128,7 +128,14 @@ class GestureModule(L.LightningModule):
         if "torch_rng_state" in checkpoint:
             self._rng_state_to_restore = checkpoint["torch_rng_state"]
 
+    # Learning rates are multiplied by this when training starts (the divergence guard's rollback lowers it).
+    lr_scale: float = 1.0
+
     def on_train_start(self) -> None:
+        for optimizer in self.trainer.optimizers:
+            for group in optimizer.param_groups:
+                group.setdefault("unscaled_lr", group["lr"])
+                group["lr"] = group["unscaled_lr"] * self.lr_scale
         state = getattr(self, "_rng_state_to_restore", None)
         if state is not None:
             torch.set_rng_state(state)
