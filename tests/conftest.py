@@ -36,3 +36,14 @@ def compose_config(overrides: list[str], output_dir: Path, cache_dir: Path):
                 *overrides,
             ],
         )
+
+
+def run_train_script(arguments: list[str], timeout: float = 600):
+    """`python train.py <arguments>` in a subprocess from the repository root (1 torch thread)."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), OMP_NUM_THREADS="1")
+    command = [sys.executable, str(REPO_ROOT / "train.py"), *arguments]
+    return subprocess.run(command, cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=timeout)

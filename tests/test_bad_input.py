@@ -6,16 +6,15 @@ ValueError whose one-line message names the file, with no warning on the way and
 Audio that is merely unusual (clipped, 8 or 96 kHz, 4 channels) must give finite features instead.
 """
 
-import os
 import re
 import subprocess
-import sys
 import warnings
 import wave
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run_train_script
 
 from gesture_lit.data.corpus import FolderCorpus, TakeuchiCorpus, Utterance
 from gesture_lit.data.features import AudioError, frame_count
@@ -288,16 +287,13 @@ def test_takeuchi_corpus_reports_unpaired_files_and_goes_on(tmp_path):
 
 
 def run_train(overrides: list[str], tmp_path: Path) -> subprocess.CompletedProcess:
-    env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), OMP_NUM_THREADS="1")
-    command = [
-        sys.executable,
-        "train.py",
+    arguments = [
         "experiment=tiny",
         *overrides,
         f"paths.log_dir={tmp_path / 'log'}",
         f"paths.cache_dir={tmp_path / 'cache'}",
     ]
-    return subprocess.run(command, cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=300)
+    return run_train_script(arguments, timeout=300)
 
 
 def error_report(result: subprocess.CompletedProcess) -> str:

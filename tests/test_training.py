@@ -1,13 +1,10 @@
 """End-to-end smoke runs of every model config on a tiny synthetic corpus, and a Hydra multirun."""
 
 import json
-import os
-import subprocess
-import sys
 
 import pytest
 import torch
-from conftest import REPO_ROOT, compose_config
+from conftest import compose_config, run_train_script
 
 from gesture_lit.training import train
 
@@ -69,18 +66,16 @@ def test_seed_zero_is_honoured(tmp_path, shared_cache):
 
 @pytest.mark.slow
 def test_multirun_sweep_over_noise_chunk_length(tmp_path, shared_cache):
-    env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), HYDRA_FULL_ERROR="1")
-    command = [
-        sys.executable,
-        str(REPO_ROOT / "train.py"),
-        "-m",
-        "model=proposed",
-        "experiment=tiny",
-        "noise.F=20,30",
-        f"paths.log_dir={tmp_path}",
-        f"paths.cache_dir={shared_cache}",
-    ]
-    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    result = run_train_script(
+        [
+            "-m",
+            "model=proposed",
+            "experiment=tiny",
+            "noise.F=20,30",
+            f"paths.log_dir={tmp_path}",
+            f"paths.cache_dir={shared_cache}",
+        ]
+    )
     assert result.returncode == 0, result.stderr[-3000:]
     metrics = sorted(tmp_path.glob("multiruns/*/*/*/metrics.json"))
     assert [p.parent.name for p in metrics] == [
@@ -93,18 +88,16 @@ def test_multirun_sweep_over_noise_chunk_length(tmp_path, shared_cache):
 
 @pytest.mark.slow
 def test_ddp_with_two_cpu_processes(tmp_path, shared_cache):
-    env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), HYDRA_FULL_ERROR="1", OMP_NUM_THREADS="1")
     run_dir = tmp_path / "run"
-    command = [
-        sys.executable,
-        str(REPO_ROOT / "train.py"),
-        "experiment=tiny",
-        "trainer=ddp",
-        "trainer.devices=2",
-        f"hydra.run.dir={run_dir}",
-        f"paths.cache_dir={shared_cache}",
-    ]
-    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    result = run_train_script(
+        [
+            "experiment=tiny",
+            "trainer=ddp",
+            "trainer.devices=2",
+            f"hydra.run.dir={run_dir}",
+            f"paths.cache_dir={shared_cache}",
+        ]
+    )
     assert result.returncode == 0, result.stderr[-3000:]
     metrics = json.loads((run_dir / "metrics.json").read_text())
     assert metrics["iterations"] == 4
@@ -138,18 +131,16 @@ def test_runs_differing_only_in_evaluation_settings_share_one_trained_model(tmp_
 
 @pytest.mark.slow
 def test_a_failing_multirun_job_is_recorded_and_the_sweep_goes_on(tmp_path, shared_cache):
-    env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), OMP_NUM_THREADS="1")
-    command = [
-        sys.executable,
-        str(REPO_ROOT / "train.py"),
-        "-m",
-        "model=cgan",
-        "experiment=tiny",
-        "trainer.max_steps=0,2",
-        f"paths.log_dir={tmp_path}",
-        f"paths.cache_dir={shared_cache}",
-    ]
-    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    result = run_train_script(
+        [
+            "-m",
+            "model=cgan",
+            "experiment=tiny",
+            "trainer.max_steps=0,2",
+            f"paths.log_dir={tmp_path}",
+            f"paths.cache_dir={shared_cache}",
+        ]
+    )
     assert result.returncode == 0, result.stderr[-3000:]
     jobs = sorted(tmp_path.glob("multiruns/*/*/*/metrics.json"))
     assert len(jobs) == 2
