@@ -204,16 +204,40 @@ def test_masked_mean_gradient_only_on_real_frames():
     torch.testing.assert_close(values.grad, expected)
 
 
-def test_length_buckets_give_the_same_output_as_one_padded_batch():
+@pytest.mark.parametrize("length_quantum", [1, 4, 16])
+def test_length_buckets_give_the_same_outputs_and_gradients_as_one_padded_batch(length_quantum):
     from gesture_lit.models.networks import _MaskedBiLSTM
 
     torch.manual_seed(0)
-    lstm = _MaskedBiLSTM(5, 7, num_layers=2, dropout=0.0, bucket_size=3)
+    lstm = _MaskedBiLSTM(5, 7, num_layers=2, dropout=0.0, bucket_unit=2, length_quantum=length_quantum)
     lengths = torch.tensor([9, 3, 14, 1, 7, 14, 2, 11, 5, 6])
     x = torch.randn(len(lengths), 14, 5)
-    bucketed = lstm(x, lengths)
-    lstm.bucket_size = None
-    whole = lstm(x, lengths)
+    results = {}
+    for split_cost in (0, 10**9):  # five buckets of two / one bucket
+        lstm.split_cost = split_cost
+        lstm.zero_grad()
+        inputs = x.clone().requires_grad_(True)
+        out = lstm(inputs, lengths)
+        mask = torch.arange(14)[None, :] < lengths[:, None]
+        (out * mask[..., None] * torch.linspace(-1, 1, out.shape[-1])).sum().backward()
+        grads = [p.grad.clone() for p in lstm.parameters()]
+        results[split_cost] = (out, inputs.grad, grads)
+    (bucketed, bucketed_input_grad, bucketed_grads), (whole, whole_input_grad, whole_grads) = results.values()
+    assert bucketed.shape == whole.shape == (10, 14, 14)
     for i, length in enumerate(lengths.tolist()):
         torch.testing.assert_close(bucketed[i, :length], whole[i, :length], atol=1e-6, rtol=0)
-    assert bucketed.shape == whole.shape
+    torch.testing.assert_close(bucketed_input_grad, whole_input_grad, atol=1e-6, rtol=0)
+    for a, b in zip(bucketed_grads, whole_grads):
+        torch.testing.assert_close(a, b, atol=1e-5, rtol=1e-5)
+
+
+def test_plan_buckets_splits_only_where_padding_costs_more_than_a_call():
+    from gesture_lit.models.networks import plan_buckets
+
+    assert plan_buckets((64,) * 32, 650) == (32,)  # equal lengths: one bucket
+    # 8 long and 8 short: one bucket pads 8 * 400 frames, more than one more call costs
+    assert plan_buckets((600,) * 8 + (200,) * 8, 650) == (8, 8)
+    assert plan_buckets((600,) * 8 + (200,) * 8, 4000) == (16,)
+    assert plan_buckets((600,) * 8 + (590,) * 8 + (200,) * 3, 650) == (16, 3)  # a short last unit
+    assert plan_buckets((5, 4, 3), 0, unit=1) == (1, 1, 1)
+    assert plan_buckets(tuple(range(600, 200, -10)), 0) == (8,) * 5

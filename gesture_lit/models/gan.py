@@ -117,19 +117,22 @@ class GanModule(GestureModule):
         noise = self.noise_for(batch, kind=self.hparams.train_noise).to(self.device)
         return self.generator(batch["speech"], noise, batch["lengths"])
 
+    def _score_real_and_fake(self, batch: dict, fake: torch.Tensor) -> torch.Tensor:
+        """D's logits (2B, T): the batch's real poses, then `fake`, scored as one batch of 2B sequences
+        (one LSTM pass instead of two)."""
+        return self.discriminator(
+            torch.cat([batch["motion"], fake]),
+            batch["speech"].repeat(2, 1, 1),
+            batch["lengths"].repeat(2),
+        )
+
     def _discriminator_step(self, batch: dict, opt_d, fake: torch.Tensor | None = None) -> dict:
         """One D update; returns its losses, D(x) and D(G(z)) before it, and the fakes it used."""
         if fake is None:
             with torch.no_grad():
                 fake = self._fake(batch)
         mask = length_mask(batch["lengths"], batch["motion"].shape[1])
-        # real and fake through D as one batch of 2B sequences: one LSTM pass instead of two
-        logits = self.discriminator(
-            torch.cat([batch["motion"], fake]),
-            batch["speech"].repeat(2, 1, 1),
-            batch["lengths"].repeat(2),
-        )
-        real_logits, fake_logits = logits.chunk(2)
+        real_logits, fake_logits = self._score_real_and_fake(batch, fake).chunk(2)
         loss_real = masked_mean(
             F.binary_cross_entropy_with_logits(real_logits, torch.ones_like(real_logits), reduction="none"),
             mask,
@@ -179,8 +182,7 @@ class GanModule(GestureModule):
         first = batches[0]
         stats = self._discriminator_step(first, opt_d)
         with torch.no_grad():
-            after_real = self.discriminator(first["motion"], first["speech"], first["lengths"])
-            after_fake = self.discriminator(stats["fake"], first["speech"], first["lengths"])
+            after_real, after_fake = self._score_real_and_fake(first, stats["fake"]).chunk(2)
 
         unroll_steps = self.hparams.unroll_steps
         if unroll_steps:
