@@ -1,4 +1,4 @@
-"""Time one Algorithm-1 iteration: GanModule (batched, packed sequences) against a plain per-sequence loop.
+"""Time one Algorithm-1 iteration: GanModule (batched, length-bucketed) against a plain per-sequence loop.
 
 The plain loop is the same math written the way the official code does it: each of the 32 sequences of a
 batch goes through the networks on its own (batch size 1, no padding), the per-frame losses are summed over
