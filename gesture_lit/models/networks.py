@@ -156,6 +156,7 @@ def _run_lstm(lstm: nn.LSTM, x: torch.Tensor) -> torch.Tensor:
     (oneDNN then keeps no workspace for a backward pass: about 10% faster). One layer without dropout
     computes the same in either mode.
     """
+    lstm._update_flat_weights()  # as nn.LSTM.forward does: follows parameters swapped in (functional_call)
     zeros = x.new_zeros(1, x.shape[0], lstm.hidden_size)
     output, _, _ = torch.lstm(
         x, (zeros, zeros), lstm._flat_weights, lstm.bias, 1, 0.0, torch.is_grad_enabled(), False, True
