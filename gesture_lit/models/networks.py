@@ -87,10 +87,8 @@ class _PermuteRows(torch.autograd.Function):
         return grad.index_select(0, inverse), None, None
 
 
-def permute_rows(x: torch.Tensor, index: torch.Tensor, inverse: torch.Tensor | None = None) -> torch.Tensor:
-    """x[index] along dim 0 for a permutation `index` (of x.shape[0]); `inverse` defaults to argsort(index)."""
-    if inverse is None:
-        inverse = torch.argsort(index)
+def permute_rows(x: torch.Tensor, index: torch.Tensor, inverse: torch.Tensor) -> torch.Tensor:
+    """x[index] along dim 0 for a permutation `index` (of x.shape[0]) whose inverse is `inverse`."""
     rows = x.reshape(x.shape[0], -1)
     return _PermuteRows.apply(rows, index.to(x.device), inverse.to(x.device)).view(x.shape)
 
@@ -164,6 +162,12 @@ def _run_lstm(lstm: nn.LSTM, x: torch.Tensor) -> torch.Tensor:
     return output
 
 
+def _fit_length(x: torch.Tensor, frames: int) -> torch.Tensor:
+    """A (B, T', F) batch cut or zero-padded along time to (B, frames, F)."""
+    x = x[:, :frames]
+    return nn.functional.pad(x, (0, 0, 0, frames - x.shape[1]))
+
+
 class _MaskedBiLSTM(nn.Module):
     """Bidirectional LSTM over a padded (B, T, in) batch in which padding never reaches a real frame.
 
@@ -216,26 +220,26 @@ class _MaskedBiLSTM(nn.Module):
         The batch runs in buckets of similar length (sorted by length, each trimmed to its longest
         sequence), so little time goes into padding; results do not depend on the bucketing.
         """
-        batch_size, max_len = x.shape[:2]
-        padded_len = int(self._rounded(torch.tensor(max_len)))
-        x = nn.functional.pad(x, (0, 0, 0, padded_len - max_len))
+        max_len = x.shape[1]
         order = torch.argsort(lengths_cpu, descending=True, stable=True)
         ordered_lengths = lengths_cpu[order]
         steps = self._rounded(ordered_lengths)
+        if int(steps[0]) > max_len:  # rounding reaches past the batch's padding
+            x = nn.functional.pad(x, (0, 0, 0, int(steps[0]) - max_len))
         sizes = plan_buckets(tuple(steps.tolist()), self.split_cost, self.bucket_unit)
         if len(sizes) == 1:  # one bucket: no reordering needed
-            out = self._run(x[:, : int(steps[0])], lengths_cpu)
-            return nn.functional.pad(out, (0, 0, 0, padded_len - int(steps[0])))[:, :max_len]
+            return _fit_length(self._run(x[:, : int(steps[0])], lengths_cpu), max_len)
 
         inverse = torch.argsort(order)
         buckets = permute_rows(x, order, inverse).split(sizes)
         # split, not slices of the whole batch: a slice's gradient is a zero tensor of the whole batch
-        pieces = []
-        for bucket, lengths, bucket_steps in zip(buckets, ordered_lengths.split(sizes), steps.split(sizes)):
-            longest = int(bucket_steps[0])
-            out = self._run(bucket[:, :longest], lengths)
-            pieces.append(nn.functional.pad(out, (0, 0, 0, padded_len - longest)))
-        return permute_rows(torch.cat(pieces), inverse, order)[:, :max_len]
+        pieces = [
+            _fit_length(self._run(bucket[:, : int(bucket_steps[0])], lengths), max_len)
+            for bucket, lengths, bucket_steps in zip(
+                buckets, ordered_lengths.split(sizes), steps.split(sizes)
+            )
+        ]
+        return permute_rows(torch.cat(pieces), inverse, order)
 
     def _run(self, x: torch.Tensor, lengths_cpu: torch.Tensor) -> torch.Tensor:
         reversal = _reversal_index(lengths_cpu, x.shape[1]).to(x.device)
