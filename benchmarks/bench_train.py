@@ -2,16 +2,22 @@
 
 The plain loop is the same math written the way the official code does it: each of the 32 sequences of a
 batch goes through the networks on its own (batch size 1, no padding), the per-frame losses are summed over
-sequences and divided by the batch's frame count, then the optimizer steps. Both use the paper's sizes
+sequences and divided by the batch's frame count, then the optimizer steps. The GanModule iteration is the
+one users train, so it also computes what it logs (D's scores after its update, gradient norms), which the
+plain loop leaves out (about 3% of an iteration). Both use the paper's sizes
 (embed 64, hidden 128, 2 layers, noise 10), batch 32, k_unroll 10, sequences of 200 to 600 frames.
 
-    python benchmarks/bench_train.py [--iterations 3] [--plain-iterations 1] [--threads N]
+The two run in turns, one iteration each, so that the load of a shared machine falls on both alike; the
+first pair warms the kernels up and is not counted. Printed: each pair's times and ratio, and the median.
+
+    python benchmarks/bench_train.py [--pairs 4] [--threads N]
 """
 
 from __future__ import annotations
 
 import argparse
 import copy
+import statistics
 import time
 
 import lightning as L
@@ -47,24 +53,29 @@ def as_batch(sequences: list[dict]) -> dict:
     }
 
 
-class IterationTimer(L.Callback):
-    def __init__(self):
-        self.times: list[float] = []
+class InterleavedTimer(L.Callback):
+    """Times each GanModule iteration, then runs and times one plain iteration (`run_plain`)."""
+
+    def __init__(self, run_plain):
+        self.run_plain = run_plain
+        self.pairs: list[tuple[float, float]] = []
 
     def on_train_batch_start(self, trainer, module, batch, batch_idx):
         self.start = time.perf_counter()
 
     def on_train_batch_end(self, trainer, module, outputs, batch, batch_idx):
-        self.times.append(time.perf_counter() - self.start)
+        module_seconds = time.perf_counter() - self.start
+        self.pairs.append((module_seconds, self.run_plain(batch_idx)))
 
 
-def time_module(iterations: int) -> float:
+def time_pairs(iterations: int) -> list[tuple[float, float]]:
+    """(GanModule seconds, plain-loop seconds) for `iterations` Algorithm-1 iterations run in turns."""
     torch.manual_seed(0)
     model = GanModule(speech_dim=SPEECH, pose_dim=POSE, noise_dim=NOISE, unroll_steps=UNROLL)
     batches = [
         as_batch(random_sequences(BATCH * model.batches_per_iteration, seed=i)) for i in range(iterations)
     ]
-    timer = IterationTimer()
+    timer = InterleavedTimer(plain_loop())
     trainer = L.Trainer(
         max_steps=iterations * model.steps_per_iteration,
         accelerator="cpu",
@@ -76,7 +87,7 @@ def time_module(iterations: int) -> float:
         callbacks=[timer],
     )
     trainer.fit(model, train_dataloaders=torch.utils.data.DataLoader(batches, batch_size=None))
-    return min(timer.times)
+    return timer.pairs
 
 
 def plain_iteration(generator, discriminator, opt_g, opt_d, batches: list[list[dict]]) -> None:
@@ -119,39 +130,44 @@ def plain_iteration(generator, discriminator, opt_g, opt_d, batches: list[list[d
     opt_d.load_state_dict(saved_optimizer)
 
 
-def time_plain(iterations: int) -> float:
+def plain_loop():
+    """A function of the iteration number that runs one plain-loop iteration and returns its seconds."""
     torch.manual_seed(0)
     generator, discriminator = Generator(SPEECH, NOISE, POSE), Discriminator(POSE, SPEECH)
     opt_g = torch.optim.Adam(generator.parameters(), lr=1e-4)
     opt_d = torch.optim.Adam(discriminator.parameters(), lr=1e-4)
-    times = []
-    for i in range(iterations):
+
+    def run(i: int) -> float:
         batches = [random_sequences(BATCH, seed=100 * i + j) for j in range(UNROLL + 1)]
         start = time.perf_counter()
         plain_iteration(generator, discriminator, opt_g, opt_d, batches)
-        times.append(time.perf_counter() - start)
-    return min(times)
+        return time.perf_counter() - start
+
+    return run
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--iterations", type=int, default=3, help="timed GanModule iterations (best is kept)")
-    parser.add_argument("--plain-iterations", type=int, default=1, help="timed plain-loop iterations")
+    parser.add_argument("--pairs", type=int, default=4, help="iterations of each, the first not counted")
     parser.add_argument("--threads", type=int, default=None, help="torch intra-op threads")
     args = parser.parse_args()
+    if args.pairs < 2:
+        parser.error("--pairs must be at least 2 (the first pair is a warm-up)")
     if args.threads:
         torch.set_num_threads(args.threads)
-    module_seconds = time_module(args.iterations)
-    plain_seconds = time_plain(args.plain_iterations)
+    pairs = time_pairs(args.pairs)[1:]
     print(
         f"one Algorithm-1 iteration (batch {BATCH}, k_unroll {UNROLL}, paper sizes, 200-600 frames), "
-        f"{torch.get_num_threads()} threads:"
+        f"{torch.get_num_threads()} threads; GanModule (batched, masked) vs plain per-sequence loop:"
     )
-    print(f"  GanModule (batched, masked):  {module_seconds:8.2f} s")
-    print(f"  plain per-sequence loop:     {plain_seconds:8.2f} s")
-    print(f"  ratio plain / GanModule:     {plain_seconds / module_seconds:8.2f}x")
+    for module_seconds, plain_seconds in pairs:
+        print(
+            f"  {module_seconds:8.2f} s  vs {plain_seconds:8.2f} s   ratio {plain_seconds / module_seconds:5.2f}x"
+        )
+    ratios = sorted(plain / module for module, plain in pairs)
+    print(f"  median ratio plain / GanModule: {statistics.median(ratios):.2f}x")
 
 
 if __name__ == "__main__":
