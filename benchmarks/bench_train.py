@@ -7,10 +7,16 @@ one users train, so it also computes what it logs (D's scores after its update, 
 plain loop leaves out (about 3% of an iteration). Both use the paper's sizes
 (embed 64, hidden 128, 2 layers, noise 10), batch 32, k_unroll 10, sequences of 200 to 600 frames.
 
-The two run in turns, one iteration each, so that the load of a shared machine falls on both alike; the
-first pair warms the kernels up and is not counted. Printed: each pair's times and ratio, and the median.
+The plain loop runs this project's Generator and Discriminator at batch size 1. Written with torch's own
+nn.LSTM(bidirectional=True), as the official code is, it was slower here (25.7-27.5 s vs 25.0-26.3 s an
+iteration: nn.LSTM runs its training-mode kernel even without gradients), so the stricter one is used.
 
-    python benchmarks/bench_train.py [--pairs 4] [--threads N]
+The two run in turns, one iteration each, so that the load of a shared machine falls on both alike; the
+first pair warms the kernels up and is not counted. Both run in one process with the malloc settings that
+train.py uses (`keep_freed_memory`; `--default-allocator` leaves glibc's defaults). Printed: each pair's
+times and ratio, and the median.
+
+    python benchmarks/bench_train.py [--pairs 4] [--threads N] [--default-allocator]
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ import lightning as L
 import torch
 import torch.nn.functional as F
 
+from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.gan import GanModule
 from gesture_lit.models.networks import Discriminator, Generator
 
@@ -152,15 +159,22 @@ def main() -> None:
     )
     parser.add_argument("--pairs", type=int, default=4, help="iterations of each, the first not counted")
     parser.add_argument("--threads", type=int, default=None, help="torch intra-op threads")
+    parser.add_argument(
+        "--default-allocator",
+        action="store_true",
+        help="leave glibc's malloc as it is (train.py keeps freed memory in the process: keep_freed_memory)",
+    )
     args = parser.parse_args()
     if args.pairs < 2:
         parser.error("--pairs must be at least 2 (the first pair is a warm-up)")
     if args.threads:
         torch.set_num_threads(args.threads)
+    kept = not args.default_allocator and keep_freed_memory()
     pairs = time_pairs(args.pairs)[1:]
     print(
         f"one Algorithm-1 iteration (batch {BATCH}, k_unroll {UNROLL}, paper sizes, 200-600 frames), "
-        f"{torch.get_num_threads()} threads; GanModule (batched, masked) vs plain per-sequence loop:"
+        f"{torch.get_num_threads()} thread(s), freed memory {'kept' if kept else 'returned to the OS'} (both); "
+        "GanModule (batched, masked) vs plain per-sequence loop:"
     )
     for module_seconds, plain_seconds in pairs:
         print(

@@ -26,6 +26,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.atomic import write_json_atomic
 from gesture_lit.eval.evaluate import evaluate_model, ground_truth_kde, speed_histogram_figures
+from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.base import TrainingDiverged
 
 log = logging.getLogger(__name__)
@@ -130,6 +131,7 @@ EVALUATION_ONLY_KEYS = (
     "resume",
     "task_name",
     "torch_threads",
+    "keep_freed_memory",
     "reuse_trained",
     "model.eval_noise",
     "model.chunk_frames",
@@ -319,6 +321,8 @@ def train(cfg: DictConfig) -> dict:
     output_dir.mkdir(parents=True, exist_ok=True)
     if cfg.get("torch_threads") is not None:
         torch.set_num_threads(int(cfg.torch_threads))
+    if cfg.get("keep_freed_memory") and not keep_freed_memory():
+        log.info("keep_freed_memory: the C library has no mallopt (not glibc); memory is handled as usual")
     L.seed_everything(cfg.seed, workers=True)
     started = time.time()
 
