@@ -18,7 +18,6 @@ were slower here: the kernel compacts memory to find them.
 """
 
 import ctypes
-import ctypes.util
 
 # mallopt parameters, from glibc's malloc.h
 _M_TRIM_THRESHOLD = -1
@@ -31,12 +30,9 @@ def keep_freed_memory(trim_threshold: int = 1 << 30) -> bool:
     Applies to the whole process (and to processes it forks) from the call on. Returns True if the
     settings were applied, False where the C library has no `mallopt` (not glibc: macOS, musl, Windows).
     """
-    name = ctypes.util.find_library("c")
-    if name is None:
-        return False
     try:
-        mallopt = ctypes.CDLL(name).mallopt
-    except (OSError, AttributeError):
+        mallopt = ctypes.CDLL(None).mallopt  # the symbols already loaded into this process, libc's among them
+    except (OSError, TypeError, AttributeError):  # no mallopt, or no way to look it up (Windows)
         return False
     mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
     mallopt.restype = ctypes.c_int

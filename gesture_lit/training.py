@@ -217,12 +217,13 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path):
     """
     started = time.time()
     policy = cfg.get("divergence") or {}
+    lr_factor = float(policy.get("lr_factor", 0.5))
     rollbacks: list[str] = []
     ckpt_path = resume_checkpoint(cfg)
     last_good = output_dir / "checkpoints" / "last.ckpt"
     while True:
         model = build_model(cfg, datamodule)
-        model.lr_scale = float(policy.get("lr_factor", 0.5)) ** len(rollbacks)
+        model.lr_scale = lr_factor ** len(rollbacks)
         datamodule.batches_per_iteration = getattr(model, "batches_per_iteration", 1)
         trainer = build_trainer(cfg, model, output_dir)
         try:
@@ -240,7 +241,7 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path):
                     "%s; rolling back to %s with learning rates x %s",
                     error,
                     last_good,
-                    float(policy.get("lr_factor", 0.5)) ** len(rollbacks),
+                    lr_factor ** len(rollbacks),
                 )
                 ckpt_path = str(last_good)
                 continue
@@ -344,9 +345,10 @@ def train(cfg: DictConfig) -> dict:
         "checkpoints": sorted(str(p) for p in (output_dir / "checkpoints").glob("*.ckpt")),
     }
     samples, real = metrics["test"].pop("_samples"), metrics["test"].pop("_real")
-    figures = speed_histogram_figures(samples[next(iter(samples))], real, datamodule, metrics["row"])
+    first_seed_samples = samples[next(iter(samples))]
+    figures = speed_histogram_figures(first_seed_samples, real, datamodule, metrics["row"])
     save_figures(figures, output_dir / "figures", trainer)
-    log_clip(samples[next(iter(samples))][0], datamodule, trainer, metrics["row"])
+    log_clip(first_seed_samples[0], datamodule, trainer, metrics["row"])
     metrics["figures"] = sorted(str(p) for p in (output_dir / "figures").glob("*.png"))
     metrics["problems"] = diagnose(metrics, metrics["train"], model.is_generative, cfg.eval.collapse_fraction)
     if metrics["problems"]:

@@ -101,17 +101,13 @@ def _reversal_index(lengths_cpu: torch.Tensor, max_len: int) -> torch.Tensor:
     return (within + max_len * torch.arange(len(lengths_cpu)).unsqueeze(1)).reshape(-1)
 
 
-def reverse_within_length(
-    x: torch.Tensor, lengths_cpu: torch.Tensor, index: torch.Tensor | None = None
-) -> torch.Tensor:
+def reverse_within_length(x: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
     """Reverse each sequence of a padded (B, T, F) batch within its own length; padding stays at the end.
 
-    Applying it twice gives the input back (so the permutation is its own inverse, and its own gradient).
-    `index` is `_reversal_index(lengths_cpu, T)` when the caller already has it.
+    `index` is `_reversal_index(lengths, T)`, computed once per batch by the caller. Applying the reversal
+    twice gives the input back (the permutation is its own inverse, and its own gradient).
     """
     batch_size, max_len, features = x.shape
-    if index is None:
-        index = _reversal_index(lengths_cpu, max_len)
     frames = permute_rows(x.reshape(batch_size * max_len, features), index, index)
     return frames.view(batch_size, max_len, features)
 
@@ -247,8 +243,8 @@ class _MaskedBiLSTM(nn.Module):
             if layer > 0:
                 x = self.dropout(x)
             ahead = _run_lstm(forward_lstm, x)
-            behind = _run_lstm(backward_lstm, reverse_within_length(x, lengths_cpu, reversal))
-            x = torch.cat([ahead, reverse_within_length(behind, lengths_cpu, reversal)], dim=-1)
+            behind = _run_lstm(backward_lstm, reverse_within_length(x, reversal))
+            x = torch.cat([ahead, reverse_within_length(behind, reversal)], dim=-1)
         return x
 
 
