@@ -12,9 +12,13 @@ are reused from the heap: the batched iteration went from 12.3-13.1 s to 10.5-11
 loop stayed at 24-26 s (`benchmarks/bench_train.py`). The quick preset's 60-frame chunks stay below the
 mmap threshold: its fit time did not change (34 s either way for 60 iterations).
 
-The cost is that the process keeps its peak heap until it exits (beyond `trim_threshold` of free memory
-at the top of the heap, which is still returned). Transparent huge pages (torch's THP_MEM_ALLOC_ENABLE)
-were slower here: the kernel compacts memory to find them.
+The cost is memory. The process keeps its heap (beyond `trim_threshold` of free memory at its top, which
+is still returned), and the heap fragments: torch's aligned allocations need a little more than a freed
+block of the same size holds, so blocks are reused for smaller requests and the heap grows until its free
+blocks cover the mix. For the iteration above, resident memory rose to 4.6 GiB over 24 iterations and then
+held (3.3 GiB after the first, 4.57-4.59 from the 14th on), against a 2.0 GiB peak with glibc's defaults.
+Transparent huge pages (torch's THP_MEM_ALLOC_ENABLE) were slower here: the kernel compacts memory to find
+them.
 """
 
 import ctypes
