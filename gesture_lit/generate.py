@@ -7,7 +7,7 @@ For each of `samples` noise seeds (seed, seed + 1, ...) it writes `<wav name>_sa
 file units, 20 fps), `.bvh` (the full skeleton, by inverse kinematics, see `gesture_lit.export`) and, with
 video=true, `.mp4` (stick figure with the speech as sound track). Without `ckpt` it takes the most recent run
 under outputs/. Features are extracted with the training run's settings and scaled with its scalers, both read
-from the checkpoint, which is loaded with `torch.load(weights_only=True)`: tensors and plain values only.
+from the checkpoint, which is data: loading it runs no code from it (see `gesture_lit.checkpoint`).
 """
 
 from __future__ import annotations
@@ -73,35 +73,24 @@ def find_checkpoint(ckpt: str | None, outputs: Path, which: str = "last") -> Pat
 
 
 def load_run(checkpoint: Path, noise: str | None = None, chunk_frames: int | None = None, p_repeat=None):
-    """(model in eval mode, the run's resolved config, the scalers) from a gesture-lit checkpoint."""
-    import hydra
-
+    """(model in eval mode, the run's resolved config, the scalers, the stored skeleton data) from a
+    gesture-lit checkpoint; see `gesture_lit.checkpoint` (loading runs no code from the file)."""
+    from gesture_lit.checkpoint import CheckpointError, load_model, read_checkpoint
     from gesture_lit.data.datamodule import MinMaxScaler
 
     try:
-        state = torch.load(checkpoint, map_location="cpu", weights_only=True)
-    except Exception as error:
-        raise GenerateError(f"{checkpoint}: not a loadable checkpoint ({error})") from error
-    if "config" not in state or "GestureDataModule" not in state:
-        raise GenerateError(f"{checkpoint}: not a gesture-lit checkpoint (no config or scalers inside)")
-    config = state["config"]
-    scalers = {k: MinMaxScaler.from_state_dict(v) for k, v in state["GestureDataModule"]["scalers"].items()}
-    model_class = hydra.utils.get_class(config["model"]["_target_"])
-    overrides = {}
-    if "eval_noise" in config["model"]:
-        if noise is not None:
-            overrides["eval_noise"] = noise
-        if chunk_frames is not None:
-            overrides["chunk_frames"] = chunk_frames
-        if p_repeat is not None:
-            overrides["p_repeat"] = p_repeat
-    try:
-        model = model_class.load_from_checkpoint(
-            checkpoint, map_location="cpu", weights_only=True, **overrides
-        )
-    except Exception as error:
-        raise GenerateError(f"{checkpoint}: does not fit {model_class.__name__} ({error})") from error
-    return model.eval(), config, scalers
+        state = read_checkpoint(checkpoint)
+        if not isinstance(state.get("config"), dict) or "GestureDataModule" not in state:
+            raise CheckpointError(f"{checkpoint}: not a gesture-lit checkpoint (no config or scalers inside)")
+        config = state["config"]
+        data_state = state["GestureDataModule"]
+        scalers = {k: MinMaxScaler.from_state_dict(v) for k, v in data_state["scalers"].items()}
+        model = load_model(checkpoint, eval_noise=noise, chunk_frames=chunk_frames, p_repeat=p_repeat)
+    except CheckpointError as error:
+        raise GenerateError(str(error)) from None
+    except (KeyError, TypeError, ValueError) as error:
+        raise GenerateError(f"{checkpoint}: not a gesture-lit checkpoint ({error})") from None
+    return model, config, scalers, data_state.get("skeleton")
 
 
 def speech_batch(wav: Path, config: dict, scalers: dict) -> dict:
@@ -137,19 +126,22 @@ def generate_samples(model, batch: dict, seeds: list[int], scalers: dict) -> lis
     return motions
 
 
-def template_skeleton(template: str | None, config: dict):
-    """The BVH skeleton the generated positions are exported onto: `template`, or the run's first training file."""
-    from hydra.utils import instantiate
-
+def template_skeleton(template: str | None, skeleton: dict | None):
+    """The BVH skeleton the generated positions are exported onto: `template`, or the one stored in the
+    checkpoint as data (the run's first training file's hierarchy)."""
     from gesture_lit.data.bvh import load_bvh
+    from gesture_lit.skeleton import skeleton_from_data
 
     if template is not None:
         path = Path(template)
         if not path.is_file():
             raise GenerateError(f"template BVH not found: {path}")
         return load_bvh(path)
-    corpus = instantiate(config["data"]["corpus"])
-    return load_bvh(corpus.splits().train[0].bvh)
+    if skeleton is None:
+        raise GenerateError(
+            "the checkpoint stores no skeleton (an older gesture-lit run): give template=<bvh>"
+        )
+    return skeleton_from_data(skeleton)
 
 
 def run(argv: list[str]) -> list[Path]:
@@ -168,7 +160,7 @@ def run(argv: list[str]) -> list[Path]:
     if samples < 1:
         raise GenerateError(f"samples must be >= 1, got {samples}")
     checkpoint = find_checkpoint(options["ckpt"], Path(options["outputs"]), options["which"])
-    model, config, scalers = load_run(checkpoint, options["noise"], chunk, p_repeat)
+    model, config, scalers, skeleton = load_run(checkpoint, options["noise"], chunk, p_repeat)
     batch = speech_batch(wav, config, scalers)
     motions = generate_samples(model, batch, list(range(seed, seed + samples)), scalers)
 
@@ -176,7 +168,7 @@ def run(argv: list[str]) -> list[Path]:
 
     out = Path(options["out"] or Path("outputs") / "generated" / wav.stem).expanduser()
     out.mkdir(parents=True, exist_ok=True)
-    template = template_skeleton(options["template"], config)
+    template = template_skeleton(options["template"], skeleton)
     fps = float(config["data"]["fps"])
     joints = list(config["data"]["joints"])
     written: list[Path] = []

@@ -23,8 +23,16 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, Dataset, Sampler
 
+from gesture_lit.data.bvh import load_bvh
 from gesture_lit.data.corpus import CorpusSplits
 from gesture_lit.data.prepare import ARRAY_KEYS, FeatureCache, FeatureSettings, load_features
+from gesture_lit.skeleton import (
+    joint_parents,
+    reference_link_lengths,
+    skeleton_from_data,
+    skeleton_statistics,
+    skeleton_to_data,
+)
 
 log = logging.getLogger(__name__)
 
@@ -54,7 +62,7 @@ class MinMaxScaler:
         self.data_max = frames.max(axis=0).astype(np.float64)
         return self
 
-    def _scale(self) -> tuple[np.ndarray, np.ndarray]:
+    def centre_and_half(self) -> tuple[np.ndarray, np.ndarray]:
         if self.data_min is None:
             raise RuntimeError("MinMaxScaler used before fit")
         half = (self.data_max - self.data_min) / 2
@@ -64,7 +72,7 @@ class MinMaxScaler:
 
     def transform(self, x):
         """x: (..., D) numpy array or torch tensor; returns the same type."""
-        centre, half = self._scale()
+        centre, half = self.centre_and_half()
         if isinstance(x, torch.Tensor):
             return (x - torch.as_tensor(centre, dtype=x.dtype, device=x.device)) / torch.as_tensor(
                 half, dtype=x.dtype, device=x.device
@@ -73,7 +81,7 @@ class MinMaxScaler:
 
     def inverse_transform(self, x):
         """Inverse of `transform`: (..., D) scaled values back to the original units."""
-        centre, half = self._scale()
+        centre, half = self.centre_and_half()
         if isinstance(x, torch.Tensor):
             return x * torch.as_tensor(half, dtype=x.dtype, device=x.device) + torch.as_tensor(
                 centre, dtype=x.dtype, device=x.device
@@ -272,6 +280,9 @@ class GestureDataModule(L.LightningDataModule):
         self.scalers: dict[str, MinMaxScaler] = {}
         self.datasets: dict[str, SequenceDataset] = {}
         self.extracted = 0
+        # The BVH hierarchy of the first training file, as data (`gesture_lit.skeleton.skeleton_to_data`):
+        # the links between the generated joints and the skeleton that exports write; in the checkpoint.
+        self.skeleton: dict | None = None
 
     # -- preparation -------------------------------------------------------------------------------------
     def prepare_data(self) -> None:
@@ -298,6 +309,8 @@ class GestureDataModule(L.LightningDataModule):
                 )
                 for key in ARRAY_KEYS
             }
+        if self.skeleton is None:
+            self.skeleton = skeleton_to_data(load_bvh(self.splits["train"][0].bvh))
         for split in ("train", "dev", "test"):
             items = [self.scale(item) for item in self.features[split]]
             names = [u.name for u in self.splits[split]]
@@ -328,6 +341,22 @@ class GestureDataModule(L.LightningDataModule):
     @property
     def pose_dim(self) -> int:
         return self.features["train"][0]["motion"].shape[1]
+
+    @property
+    def parents(self) -> list[int]:
+        """Nearest generated ancestor of each pose joint (-1 for a root); see `gesture_lit.skeleton`."""
+        return joint_parents(skeleton_from_data(self.skeleton), self.settings.joints)
+
+    def reference_link_lengths(self):
+        """(n_links,) mean length of each link over the training poses, file units."""
+        return reference_link_lengths([item["motion"] for item in self.features["train"]], self.parents)
+
+    def skeleton_statistics(self) -> dict:
+        """The arguments of the generator's skeleton output layer (`networks.SkeletonPose`) from the training
+        poses, with the motion scaler's centre and half-range."""
+        stats = skeleton_statistics([item["motion"] for item in self.features["train"]], self.parents)
+        centre, half = self.scalers["motion"].centre_and_half()
+        return {**stats, "scale_centre": centre.tolist(), "scale_half": half.tolist()}
 
     # -- loaders ----------------------------------------------------------------------------------------
     def train_dataloader(self) -> DataLoader:
@@ -365,9 +394,14 @@ class GestureDataModule(L.LightningDataModule):
     def test_dataloader(self) -> DataLoader:
         return self._eval_loader("test")
 
-    # -- checkpoint state: the scalers travel with the model ----------------------------------------------
+    # -- checkpoint state: the scalers and the skeleton travel with the model ----------------------------------------------
     def state_dict(self) -> dict:
-        return {"scalers": {key: scaler.state_dict() for key, scaler in self.scalers.items()}}
+        return {
+            "scalers": {key: scaler.state_dict() for key, scaler in self.scalers.items()},
+            "skeleton": self.skeleton,
+            "joints": list(self.settings.joints),
+        }
 
     def load_state_dict(self, state_dict: dict) -> None:
         self.scalers = {key: MinMaxScaler.from_state_dict(s) for key, s in state_dict["scalers"].items()}
+        self.skeleton = state_dict.get("skeleton", self.skeleton)

@@ -1,0 +1,80 @@
+"""Loading a gesture-lit checkpoint: a checkpoint is data, and loading one runs no code from it.
+
+- The file is read with `torch.load(weights_only=True)`: tensors and plain values only, no pickled objects.
+- The model class is looked up in `MODEL_CLASSES`, an allow-list of this package's model classes, by the
+  name the run's config stored (`model._target_`), and built from the stored hyper-parameters (plain values)
+  and weights; nothing named in the checkpoint is imported or instantiated.
+- What generation needs besides the weights travels in the checkpoint as plain values: the scalers, the
+  feature settings (the stored config's `data` entries) and the BVH skeleton for the export
+  (`GestureDataModule.state_dict`, see `gesture_lit.skeleton.skeleton_to_data`).
+
+A new model class is added to `MODEL_CLASSES` (one line) beside its module and config.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from gesture_lit.models.baseline import BaselineModule
+from gesture_lit.models.gan import GanModule
+
+# The model classes a checkpoint may name (the run config's model._target_).
+MODEL_CLASSES = {
+    "gesture_lit.models.gan.GanModule": GanModule,
+    "gesture_lit.models.baseline.BaselineModule": BaselineModule,
+}
+
+# Model arguments that change how a trained model generates, not what was trained: a run may set them anew.
+EVALUATION_MODEL_KEYS = ("eval_noise", "chunk_frames", "p_repeat")
+
+
+class CheckpointError(ValueError):
+    """A file that is not a loadable gesture-lit checkpoint; the message names it."""
+
+
+def read_checkpoint(path: str | Path) -> dict:
+    """The checkpoint's contents (tensors and plain values), or CheckpointError naming the file."""
+    path = Path(path)
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:  # torch raises many kinds for a truncated or foreign file
+        reason = str(error).split("\n")[0].strip() or type(error).__name__
+        raise CheckpointError(f"{path}: not a loadable checkpoint (corrupt or truncated? {reason})") from None
+    if not isinstance(state, dict) or "state_dict" not in state:
+        raise CheckpointError(f"{path}: not a Lightning checkpoint (no state_dict inside)")
+    return state
+
+
+def model_class(target: object, path: str | Path = "checkpoint"):
+    """The allow-listed class for a config's `model._target_`, or CheckpointError."""
+    if not isinstance(target, str) or target not in MODEL_CLASSES:
+        raise CheckpointError(
+            f"{path}: model class {target!r} is not one of this package's models ({', '.join(MODEL_CLASSES)})"
+        )
+    return MODEL_CLASSES[target]
+
+
+def load_model(path: str | Path, target: str | None = None, **evaluation_settings):
+    """The model stored at `path` in eval mode; `target` is the class name (default: the stored config's).
+
+    evaluation_settings: values for `EVALUATION_MODEL_KEYS` (others are an error); None values are ignored.
+    """
+    state = read_checkpoint(path)
+    if target is None:
+        target = ((state.get("config") or {}).get("model") or {}).get("_target_")
+    cls = model_class(target, path)
+    unknown = set(evaluation_settings) - set(EVALUATION_MODEL_KEYS)
+    if unknown:
+        raise ValueError(f"load_model: {sorted(unknown)} are not evaluation settings {EVALUATION_MODEL_KEYS}")
+    hparams = dict(state.get("hyper_parameters") or {})
+    if any(not isinstance(k, str) or k.startswith("_") for k in hparams):
+        raise CheckpointError(f"{path}: unexpected hyper-parameter names {sorted(map(str, hparams))}")
+    hparams.update({k: v for k, v in evaluation_settings.items() if v is not None and k in hparams})
+    try:
+        model = cls(**hparams)
+        model.load_state_dict(state["state_dict"])
+    except Exception as error:
+        raise CheckpointError(f"{path}: does not fit {cls.__name__} ({error})") from None
+    return model.eval()

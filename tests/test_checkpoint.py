@@ -1,0 +1,89 @@
+"""A checkpoint is data: loading one runs no code from it, whatever its config says."""
+
+import numpy as np
+import pytest
+import torch
+from conftest import compose_config
+from test_generate import tone_wav
+
+from gesture_lit.checkpoint import CheckpointError, load_model
+from gesture_lit.generate import main
+from gesture_lit.training import train
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory, shared_cache):
+    folder = tmp_path_factory.mktemp("run")
+    train(compose_config(["model=unrolled_cgan", "experiment=tiny"], folder, shared_cache))
+    return folder / "checkpoints" / "last.ckpt"
+
+
+def crafted(checkpoint, tmp_path, change) -> str:
+    state = torch.load(checkpoint, map_location="cpu", weights_only=True)
+    change(state)
+    path = tmp_path / "crafted.ckpt"
+    torch.save(state, path)
+    return str(path)
+
+
+def test_a_config_naming_a_function_runs_nothing(checkpoint, tmp_path):
+    target = tmp_path / "written_by_the_checkpoint"
+
+    def point_the_corpus_at_a_writer(state):
+        state["config"]["data"]["corpus"] = {
+            "_target_": "gesture_lit.atomic.write_text_atomic",
+            "path": str(target),
+            "text": "x",
+        }
+
+    path = crafted(checkpoint, tmp_path, point_the_corpus_at_a_writer)
+    out = tmp_path / "out"
+    wav = tone_wav(tmp_path / "speech.wav")
+    assert main([f"ckpt={path}", f"audio={wav}", f"out={out}", "video=false", "samples=1"]) == 0
+    assert not target.exists()
+    # the export skeleton came from the checkpoint's stored data, not from the corpus
+    assert (out / "speech_sample0.bvh").is_file() and np.isfinite(np.load(out / "speech_sample0.npy")).all()
+
+
+@pytest.mark.parametrize(
+    "target", ["builtins.print", "shutil.copyfile", "gesture_lit.atomic.write_text_atomic"]
+)
+def test_a_model_class_outside_the_allow_list_is_refused(checkpoint, tmp_path, target, capsys):
+    def rename_the_model(state):
+        state["config"]["model"]["_target_"] = target
+
+    path = crafted(checkpoint, tmp_path, rename_the_model)
+    with pytest.raises(CheckpointError, match="not one of this package's models"):
+        load_model(path)
+    wav = tone_wav(tmp_path / "speech.wav")
+    assert main([f"ckpt={path}", f"audio={wav}", f"out={tmp_path / 'o'}", "video=false"]) == 2
+    assert "not one of this package's models" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_instantiator_in_the_hyper_parameters_is_refused(checkpoint, tmp_path):
+    def add_instantiator(state):
+        state["hyper_parameters"]["_instantiator"] = "builtins.print"
+
+    with pytest.raises(CheckpointError, match="unexpected hyper-parameter"):
+        load_model(crafted(checkpoint, tmp_path, add_instantiator))
+
+
+def test_a_truncated_checkpoint_is_named_in_one_line(checkpoint, tmp_path):
+    broken = tmp_path / "broken.ckpt"
+    broken.write_bytes(checkpoint.read_bytes()[:4096])
+    with pytest.raises(CheckpointError) as error:
+        load_model(broken)
+    message = str(error.value)
+    assert str(broken) in message and "\n" not in message and "weights_only=False" not in message
+
+
+def test_evaluation_settings_apply_and_training_ones_are_refused(checkpoint):
+    stored = load_model(checkpoint)
+    model = load_model(checkpoint, eval_noise="variating", chunk_frames=20)
+    assert (model.hparams.eval_noise, model.hparams.chunk_frames) == ("variating", 20)
+    assert stored.hparams.eval_noise == "repeat" and not model.training
+    for a, b in zip(model.state_dict().values(), stored.state_dict().values()):
+        assert torch.equal(a, b)
+    with pytest.raises(ValueError, match="not evaluation settings"):
+        load_model(checkpoint, unroll_steps=3)
