@@ -18,14 +18,19 @@ import time
 import traceback
 from pathlib import Path
 
-import hydra
 import lightning as L
 import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.atomic import write_json_atomic
-from gesture_lit.eval.evaluate import evaluate_model, ground_truth_kde, speed_histogram_figures
+from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, load_model
+from gesture_lit.eval.evaluate import (
+    evaluate_model,
+    ground_truth_kde,
+    reference_scores,
+    speed_histogram_figures,
+)
 from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.base import TrainingDiverged
 
@@ -59,7 +64,10 @@ def build_model(cfg: DictConfig, datamodule):
     """The model of `cfg.model`, sized from the data (speech feature and pose dimensions)."""
     speech_key = cfg.model.get("speech_feature", "speech")
     dims = {"speech": datamodule.speech_dim, "mfcc": datamodule.settings.n_mfcc}
-    return instantiate(cfg.model, speech_dim=dims[speech_key], pose_dim=datamodule.pose_dim)
+    from_data = {"speech_dim": dims[speech_key], "pose_dim": datamodule.pose_dim}
+    if cfg.model.get("skeleton_output"):
+        from_data["skeleton"] = datamodule.skeleton_statistics()
+    return instantiate(cfg.model, **from_data)
 
 
 class ConfigInCheckpoint(L.Callback):
@@ -143,7 +151,6 @@ EVALUATION_ONLY_KEYS = (
     "data.num_workers",
     "data.eval_batch_size",
 )
-EVALUATION_MODEL_KEYS = ("eval_noise", "chunk_frames", "p_repeat")
 
 
 # Part of every training signature: bump it when a change to the training code changes what a given config
@@ -272,9 +279,8 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path):
 
 def load_trained(cfg: DictConfig, checkpoint: Path):
     """A stored model with this run's evaluation settings (noise kind, chunk length) applied."""
-    model_class = hydra.utils.get_class(cfg.model._target_)
-    overrides = {k: cfg.model[k] for k in EVALUATION_MODEL_KEYS if k in cfg.model}
-    return model_class.load_from_checkpoint(checkpoint, map_location="cpu", weights_only=True, **overrides)
+    settings = {k: cfg.model[k] for k in EVALUATION_MODEL_KEYS if k in cfg.model}
+    return load_model(checkpoint, target=cfg.model._target_, **settings)
 
 
 def fit_or_reuse(cfg: DictConfig, datamodule, output_dir: Path):
@@ -342,6 +348,9 @@ def train(cfg: DictConfig) -> dict:
         **facts,
         "test": evaluate_model(model, datamodule, "test", list(cfg.eval.seeds)),
         "ground_truth": ground_truth_kde(datamodule, "test"),
+        "references": reference_scores(datamodule, "test", list(cfg.eval.seeds))
+        if cfg.eval.get("references")
+        else {},
         "checkpoints": sorted(str(p) for p in (output_dir / "checkpoints").glob("*.ckpt")),
     }
     samples, real = metrics["test"].pop("_samples"), metrics["test"].pop("_real")

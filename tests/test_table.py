@@ -11,9 +11,19 @@ import pytest
 from conftest import REPO_ROOT
 
 from gesture_lit.eval import table
-from gesture_lit.eval.table import PAPER_TABLE1, ROW_ORDER, collect_jobs, table_rows, write_table
+from gesture_lit.eval.table import (
+    PAPER_TABLE1,
+    REFERENCE_ROWS,
+    ROW_ORDER,
+    collect_jobs,
+    format_markdown,
+    table_rows,
+    write_table,
+)
 
 GROUND_TRUTH = {"kde_mean": -17.5, "kde_se": 0.16}
+# The rows of jobs that scored no references (the reference rows appear only where some job did).
+PAPER_ROWS = [name for name in ROW_ORDER if name not in REFERENCE_ROWS]
 
 
 def metrics_for(row, kde_mean, kde_se=1.0, noise_spread=0.1, status="ok", motion=None, **extra):
@@ -71,7 +81,8 @@ def full_sweep(tmp_path):
 
 def test_rows_follow_the_paper_order_with_paper_values_and_seeds_averaged(full_sweep):
     rows = table_rows(collect_jobs(*full_sweep))
-    assert [r["row"] for r in rows] == ROW_ORDER
+    # jobs that scored no references (older metrics.json files) give no reference rows
+    assert [r["row"] for r in rows] == PAPER_ROWS
     assert [r["paper"] for r in rows] == list(PAPER_TABLE1.values())
     assert all(r["status"] == "ok" for r in rows)
     named = row_by_name(rows)
@@ -105,7 +116,7 @@ def test_missing_and_failed_jobs_are_marked_and_the_other_rows_keep_their_number
     assert len(jobs) == 10
     assert {j.status for j in jobs} == {"ok", "failed", "missing"}
     named = row_by_name(table_rows(jobs))
-    assert list(named) == ROW_ORDER
+    assert list(named) == PAPER_ROWS
 
     assert named["Baseline"]["status"] == "failed: RuntimeError: out of memory"
     assert named["Baseline"]["kde_mean"] is None and named["Baseline"]["n_jobs"] == 0
@@ -164,7 +175,7 @@ def test_unknown_rows_come_after_the_paper_rows(tmp_path):
     write_job(tmp_path, 0, ["model=my_gan"], metrics_for(None, -1.0))
     write_job(tmp_path, 1, ["model=cgan"], metrics_for(None, -2.0))
     rows = table_rows(collect_jobs(tmp_path))
-    assert [r["row"] for r in rows] == ROW_ORDER + ["model=my_gan"]
+    assert [r["row"] for r in rows] == PAPER_ROWS + ["model=my_gan"]
 
 
 def test_motion_measures_are_averaged_when_present(tmp_path):
@@ -192,16 +203,16 @@ def test_markdown_and_csv_hold_every_row(full_sweep, tmp_path):
     markdown_path, csv_path = write_table(rows, tmp_path / "out")
     markdown = markdown_path.read_text()
     table_lines = [line for line in markdown.splitlines() if line.startswith("| ")][2:]
-    assert len(table_lines) == len(ROW_ORDER)
-    for line, name in zip(table_lines, ROW_ORDER):
+    assert len(table_lines) == len(PAPER_ROWS)
+    for line, name in zip(table_lines, PAPER_ROWS):
         assert line.startswith(f"| {name} |")
     assert "| CGAN* | -150.00 | 5.00 | -245.67 | 2 | 0.30 | ok |" in markdown
     assert "failed: a \\| b c" in markdown  # a reason never breaks the table
     with open(csv_path, newline="") as f:
         records = list(csv.DictReader(f))
-    assert [r["row"] for r in records] == ROW_ORDER
-    assert float(records[ROW_ORDER.index("CGAN*")]["kde_mean"]) == -150.0
-    assert records[ROW_ORDER.index("Baseline")]["kde_mean"] == ""
+    assert [r["row"] for r in records] == PAPER_ROWS
+    assert float(records[PAPER_ROWS.index("CGAN*")]["kde_mean"]) == -150.0
+    assert records[PAPER_ROWS.index("Baseline")]["kde_mean"] == ""
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
         "table1.csv",
         "table1.md",
@@ -214,7 +225,7 @@ def test_main_writes_into_the_first_sweep_dir_and_exits_0_with_missing_jobs(full
     assert table.main([str(models), str(proposed)]) == 0
     assert (models / "table1.md").is_file() and (models / "table1.csv").is_file()
     printed = capsys.readouterr().out
-    assert all(f"| {name} |" in printed for name in ROW_ORDER)
+    assert all(f"| {name} |" in printed for name in PAPER_ROWS)
     assert "10 jobs read" in printed
 
 
@@ -330,3 +341,31 @@ def test_sweep_script_end_to_end_on_the_tiny_preset(tmp_path):
     proposed = [json.loads(p.read_text()) for p in sorted((out / "proposed").glob("*/metrics.json"))]
     assert len(proposed) == 5
     assert all(m["checkpoint_source"].startswith("reused") for m in proposed)
+
+
+def scored(kde_mean, bone_error, agreement):
+    return {
+        "kde_mean": kde_mean,
+        "kde_se": 1.0,
+        "noise_spread": 3.0,
+        "bone_length_error": {"mean": bone_error, "p95": 3 * bone_error},
+        "motion": {"mode_tv": 0.1, "speech_timing": {"phrase_agreement": agreement, "beat_error_s": 0.05}},
+    }
+
+
+def test_reference_rows_and_bone_and_timing_columns(tmp_path):
+    references = {
+        "true_sampler": scored(-33.0, 0.06, 0.88),
+        "mismatched_real_motion": scored(-39.0, 0.05, 0.73),
+    }
+    model = metrics_for("Unrolled-CGAN*", -90.0, references=references)
+    model["test"].update(scored(-90.0, 4.0, 0.6))
+    write_job(tmp_path, 0, ["model=unrolled_cgan"], model)
+    rows = row_by_name(table_rows(collect_jobs(tmp_path)))
+    assert list(rows)[:3] == ["Ground Truth", "True sampler", "Mismatched real motion"]
+    assert rows["True sampler"]["kde_mean"] == -33.0 and rows["True sampler"]["phrase_agreement"] == 0.88
+    assert rows["Mismatched real motion"]["bone_error"] == 0.05
+    assert rows["Unrolled-CGAN*"]["bone_error"] == 4.0 and rows["Unrolled-CGAN*"]["bone_error_p95"] == 12.0
+    assert rows["Unrolled-CGAN*"]["phrase_agreement"] == 0.6
+    markdown = format_markdown(list(rows.values()))
+    assert "| True sampler | -33.00 |" in markdown and "bone error (mean)" in markdown

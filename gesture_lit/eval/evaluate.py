@@ -1,9 +1,13 @@
 """Generate a split with a trained model and score it, in the data's original units.
 
-`evaluate_model` is the end-of-training evaluation: for each generation seed, one motion per utterance of
-the split, scored by the paper's KDE log-likelihood protocol (`gesture_lit.eval.kde`); plus the spread
-between samples drawn with different noise (0 for a deterministic model) and the squared error to the real
-poses.
+`score_samples` is the one scoring function: motions for each generation seed, one per utterance of the split,
+scored by the paper's KDE log-likelihood protocol (`gesture_lit.eval.kde`), the spread between samples drawn
+with different noise (0 for a deterministic model), the squared error to the real poses, the bone-length
+error against the training data's links (`gesture_lit.skeleton`) and the motion measures (speed histograms,
+dynamics, diversity; on the embedded corpus mode coverage and speech timing). `evaluate_model` generates with
+a model and scores; `reference_scores` scores what brackets a model (the corpus's true sampler, and real
+motion assigned to the wrong speech). A new metric goes into `score_samples` (or `motion_measures`) and is
+then reported for every model and reference.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-from gesture_lit.data.synthetic import classify_phrase_modes, phrase_intervals
+from gesture_lit.data.synthetic import classify_phrase_modes, phrase_intervals, sample_motion
 from gesture_lit.eval.kde import average_scores, kde_log_likelihood
 from gesture_lit.eval.motion import (
     JOINT_GROUPS,
@@ -25,6 +29,8 @@ from gesture_lit.eval.motion import (
     speed_histogram,
     speed_histogram_figure,
 )
+from gesture_lit.eval.timing import speech_timing
+from gesture_lit.skeleton import bone_length_error
 
 
 def batch_to(batch: dict, device: torch.device) -> dict:
@@ -100,6 +106,8 @@ def motion_measures(
             for label in classify_phrase_modes(poses, phrase_intervals(plan), fps=fps, joint_names=joints)
         ]
         measures["rule_accuracy_on_real"] = float(np.mean([a == b for a, b in zip(drawn, found)]))
+        measures["speech_timing"] = speech_timing(first, plans, fps=fps, joint_names=joints)
+        measures["speech_timing_of_real_data"] = speech_timing(real, plans, fps=fps, joint_names=joints)
     return measures
 
 
@@ -120,25 +128,29 @@ def speed_histogram_figures(
     return figures
 
 
-def evaluate_model(model, datamodule, split: str = "test", seeds: Sequence[int] = (0, 1, 2, 3, 4)) -> dict:
-    """KDE log-likelihood (mean and SE averaged over `seeds`), noise spread, MSE and motion measures.
+def _split_loader(datamodule, split: str):
+    return datamodule.test_dataloader() if split == "test" else datamodule.val_dataloader()
 
-    Returns a JSON-ready dict (distances in file units per value, log-likelihoods in nats per frame) and, under
-    the key "_samples", the generated motions of each seed (removed before writing).
+
+def score_samples(
+    samples: dict[int, list[np.ndarray]], real: list[np.ndarray], datamodule, split: str
+) -> dict:
+    """Score motions against the split's real ones (see the module docstring).
+
+    samples: generation seed -> one (T_i, D) motion per utterance of the split, in loader order, file units.
+    real: the split's real motions in the same order.
+    Returns a JSON-ready dict: distances in file units (per value; bone errors per link), log-likelihoods in
+    nats per frame.
     """
-    if not seeds:
-        raise ValueError("eval.seeds is empty: give at least one generation seed")
-    loader = datamodule.test_dataloader() if split == "test" else datamodule.val_dataloader()
-    unscale = datamodule.unscale_motion
-    real = real_split(loader, unscale)
+    seeds = list(samples)
     real_frames = np.concatenate(real)
-    samples = {seed: generate_split(model, loader, seed, unscale) for seed in seeds}
     scores = [
         kde_log_likelihood(np.concatenate(samples[seed]), real_frames, n_sequences=len(real))
         for seed in seeds
     ]
     kde = average_scores(scores)
     first = np.concatenate(samples[seeds[0]])
+    parents = datamodule.parents
     result = {
         "split": split,
         "n_sequences": len(real),
@@ -150,20 +162,92 @@ def evaluate_model(model, datamodule, split: str = "test", seeds: Sequence[int] 
         "mse": float(np.mean([(np.concatenate(samples[s]) - real_frames) ** 2 for s in seeds])),
         "real_spread": float(np.mean(np.abs(real_frames - real_frames.mean(axis=0)))),
         "noise_spread": 0.0,
+        "bone_length_error": bone_length_error(
+            [m for seed in seeds for m in samples[seed]], parents, datamodule.reference_link_lengths()
+        ),
     }
     if len(seeds) > 1:
         second = np.concatenate(samples[seeds[1]])
         result["noise_spread"] = float(np.mean(np.abs(first - second)))
     result["motion"] = motion_measures(samples, real, datamodule, split)
+    return result
+
+
+def evaluate_model(model, datamodule, split: str = "test", seeds: Sequence[int] = (0, 1, 2, 3, 4)) -> dict:
+    """`score_samples` of the model's motions for each generation seed.
+
+    Returns its dict and, under the keys "_samples" and "_real", the generated motions of each seed and the
+    real ones (removed before writing).
+    """
+    if not seeds:
+        raise ValueError("eval.seeds is empty: give at least one generation seed")
+    loader = _split_loader(datamodule, split)
+    unscale = datamodule.unscale_motion
+    real = real_split(loader, unscale)
+    samples = {seed: generate_split(model, loader, seed, unscale) for seed in seeds}
+    result = score_samples(samples, real, datamodule, split)
     result["_samples"] = samples
     result["_real"] = real
     return result
 
 
+def true_sampler_motions(
+    datamodule, split: str, seed: int, lengths: Sequence[int]
+) -> list[np.ndarray] | None:
+    """The embedded corpus's own generator for the split's speech: fresh modes and sway per utterance
+    (`synthetic.sample_motion`, never the file's own seed), through the data's joints and frame rate; None
+    for a real corpus."""
+    plans = corpus_plans(datamodule.splits[split])
+    if plans is None:
+        return None
+    settings = datamodule.settings
+    motions = []
+    for plan, length in zip(plans, lengths):
+        bvh, _ = sample_motion(plan, seed=1_000_003 * (seed + 1) + int(plan["id"]), fps=settings.fps)
+        positions = bvh.positions(translation_channels=settings.translation_channels)[
+            :, bvh.index(settings.joints)
+        ]
+        positions = positions.reshape(len(positions), -1)
+        if len(positions) < length:  # rounding of the duration: hold the last frame
+            positions = np.concatenate([positions, np.repeat(positions[-1:], length - len(positions), 0)])
+        motions.append(positions[:length])
+    return motions
+
+
+def mismatched_motions(datamodule, seed: int, lengths: Sequence[int]) -> list[np.ndarray]:
+    """Real training motion that ignores the speech: for each length, a random crop of a random training
+    utterance (one at least as long, where there is one; tiled otherwise)."""
+    rng = np.random.default_rng([seed, 7])
+    train = [item["motion"].astype(np.float64) for item in datamodule.features["train"]]
+    motions = []
+    for length in lengths:
+        candidates = [m for m in train if len(m) >= length] or train
+        motion = candidates[rng.integers(len(candidates))]
+        if len(motion) < length:
+            motion = np.concatenate([motion] * (length // len(motion) + 1))
+        start = rng.integers(len(motion) - length + 1)
+        motions.append(motion[start : start + length])
+    return motions
+
+
+def reference_scores(datamodule, split: str = "test", seeds: Sequence[int] = (0, 1, 2, 3, 4)) -> dict:
+    """`score_samples` of the references that bracket a model: "true_sampler" (the corpus's own generator,
+    the achievable ceiling; embedded corpus only) and "mismatched_real_motion" (real motion that ignores the
+    speech: what the pooled-frame KDE alone cannot tell from a good model)."""
+    real = real_split(_split_loader(datamodule, split), datamodule.unscale_motion)
+    lengths = [len(m) for m in real]
+    references = {}
+    true = {seed: true_sampler_motions(datamodule, split, seed, lengths) for seed in seeds}
+    if all(m is not None for m in true.values()):
+        references["true_sampler"] = score_samples(true, real, datamodule, split)
+    mismatched = {seed: mismatched_motions(datamodule, seed, lengths) for seed in seeds}
+    references["mismatched_real_motion"] = score_samples(mismatched, real, datamodule, split)
+    return references
+
+
 def ground_truth_kde(datamodule, split: str = "test") -> dict:
     """The Ground Truth row: the KDE fit on the real frames themselves, scoring them."""
-    loader = datamodule.test_dataloader() if split == "test" else datamodule.val_dataloader()
-    real = real_split(loader, datamodule.unscale_motion)
+    real = real_split(_split_loader(datamodule, split), datamodule.unscale_motion)
     frames = np.concatenate(real)
     score = kde_log_likelihood(frames, frames, n_sequences=len(real))
     return {"kde_mean": float(score.mean), "kde_se": float(score.se), "kde_bandwidth": float(score.bandwidth)}

@@ -43,7 +43,10 @@ PAPER_TABLE1 = {
     "Proposed (F=50)**": -107.98,
     "Proposed (F=60)**": -126.20,
 }
-ROW_ORDER = list(PAPER_TABLE1)
+# Rows the paper does not have that bracket a model, scored by every job (metrics.json "references",
+# `gesture_lit.eval.evaluate.reference_scores`): row name -> key.
+REFERENCE_ROWS = {"True sampler": "true_sampler", "Mismatched real motion": "mismatched_real_motion"}
+ROW_ORDER = ["Ground Truth", *REFERENCE_ROWS, *list(PAPER_TABLE1)[1:]]
 
 MISSING_METRICS = "no metrics.json (the job was killed or crashed before writing it)"
 NO_JOB = "no job folder scores this row"
@@ -54,13 +57,17 @@ MODEL_ROWS = {"baseline": "Baseline", "cgan": "CGAN*", "unrolled_cgan": "Unrolle
 DEFAULT_MODEL = "unrolled_cgan"  # conf/train.yaml's default, for a job whose overrides do not name a model
 DEFAULT_F = "40"  # conf/noise/*.yaml's default chunk length
 
-# Optional extra measures under metrics["test"]["motion"]: column name -> path of keys.
+# Optional extra measures of a scored split (metrics["test"], or a reference): column name -> path of keys.
 MOTION_COLUMNS = {
-    "hellinger_all": ("hellinger", "all"),
-    "hellinger_shoulders": ("hellinger", "shoulders"),
-    "hellinger_wrists": ("hellinger", "wrists"),
-    "diversity": ("diversity",),
-    "mode_tv": ("mode_tv",),
+    "bone_error": ("bone_length_error", "mean"),
+    "bone_error_p95": ("bone_length_error", "p95"),
+    "hellinger_all": ("motion", "hellinger", "all"),
+    "hellinger_shoulders": ("motion", "hellinger", "shoulders"),
+    "hellinger_wrists": ("motion", "hellinger", "wrists"),
+    "diversity": ("motion", "diversity"),
+    "mode_tv": ("motion", "mode_tv"),
+    "phrase_agreement": ("motion", "speech_timing", "phrase_agreement"),
+    "beat_error_s": ("motion", "speech_timing", "beat_error_s"),
 }
 BASE_COLUMNS = ["row", "kde_mean", "kde_se", "paper", "n_jobs", "noise_spread"]
 
@@ -76,6 +83,10 @@ MARKDOWN_HEADERS = {
     "hellinger_wrists": "Hellinger (wrists)",
     "diversity": "diversity",
     "mode_tv": "mode TV",
+    "bone_error": "bone error (mean)",
+    "bone_error_p95": "bone error (p95)",
+    "phrase_agreement": "phrase agreement",
+    "beat_error_s": "beat error (s)",
     "status": "status",
 }
 
@@ -203,10 +214,9 @@ def _is_number(value) -> bool:
 
 def motion_measures(test: dict) -> dict[str, float]:
     """The optional extra measures of a job's `test` metrics that are present, by column name."""
-    motion = test.get("motion") or {}
     found = {}
     for column, keys in MOTION_COLUMNS.items():
-        value = motion
+        value = test
         for key in keys:
             value = value.get(key) if isinstance(value, dict) else None
         if _is_number(value):
@@ -259,6 +269,27 @@ def _ground_truth_row(jobs: list[JobResult], columns: list[str]) -> dict:
     return row
 
 
+def _reference_row(name: str, jobs: list[JobResult], columns: list[str]) -> dict:
+    """A reference row (`REFERENCE_ROWS`) from the first ok job that scored it (the references depend only
+    on the corpus and the generation seeds, so every job of one corpus has the same)."""
+    row = {c: None for c in columns} | {"row": name}
+    candidates = [j for j in jobs if j.status == "ok"] + [j for j in jobs if j.status == "failed"]
+    scored = [
+        r
+        for j in candidates
+        if isinstance(r := ((j.metrics or {}).get("references") or {}).get(REFERENCE_ROWS[name]), dict)
+        and _is_number(r.get("kde_mean"))
+    ]
+    if not scored:
+        row["status"] = "missing: no job's metrics.json holds this reference"
+        return row
+    row.update(kde_mean=float(scored[0]["kde_mean"]), kde_se=scored[0].get("kde_se"), status="ok")
+    if _is_number(scored[0].get("noise_spread")):
+        row["noise_spread"] = float(scored[0]["noise_spread"])
+    row.update({c: v for c, v in motion_measures(scored[0]).items() if c in columns})
+    return row
+
+
 def _scored_test(metrics: dict | None) -> dict | None:
     """The job's test scores when it has them (an ok job, or one judged failed after evaluation)."""
     test = (metrics or {}).get("test")
@@ -277,6 +308,13 @@ def table_rows(jobs: list[JobResult]) -> list[dict]:
     evaluation (status says why); None where nothing was scored or the measure is absent.
     """
     present = {c for j in jobs if (t := _scored_test(j.metrics)) for c in motion_measures(t)}
+    present |= {
+        c
+        for j in jobs
+        for r in ((j.metrics or {}).get("references") or {}).values()
+        if isinstance(r, dict)
+        for c in motion_measures(r)
+    }
     columns = BASE_COLUMNS + [c for c in MOTION_COLUMNS if c in present] + ["status"]
 
     by_row: dict[str, list[JobResult]] = {}
@@ -288,6 +326,13 @@ def table_rows(jobs: list[JobResult]) -> list[dict]:
     for name in names:
         if name == "Ground Truth":
             rows.append(_ground_truth_row(jobs, columns))
+            continue
+        if name in REFERENCE_ROWS:
+            if any(
+                isinstance((j.metrics or {}).get("references"), dict) and j.metrics["references"]
+                for j in jobs
+            ):
+                rows.append(_reference_row(name, jobs, columns))
             continue
         row_jobs = by_row.get(name, [])
         ok_tests = [j.metrics["test"] for j in row_jobs if j.status == "ok"]
@@ -335,7 +380,12 @@ def format_markdown(rows: list[dict]) -> str:
         "",
         "log-likelihood: KDE mean log-likelihood of the real test motion under the generated motion (nats "
         "per frame); SE: per-frame std / sqrt(test utterances); both averaged over generation seeds and over "
-        "a row's jobs. paper: Wu et al. 2021, Table 1, on the Takeuchi corpus (other corpora, other scales).",
+        "a row's jobs. paper: Wu et al. 2021, Table 1, on the Takeuchi corpus (other corpora, other scales). "
+        "True sampler: the embedded corpus's own generator for the test speech (the achievable ceiling); "
+        "Mismatched real motion: real training motion assigned to the test speech at random (motion that "
+        "ignores the speech). bone error: |link length - the training data's| (file units; cm here), mean and "
+        "95th percentile. phrase agreement (higher is better) and beat error (s, lower is better): speech "
+        "timing from the corpus's truth (gesture_lit/eval/timing.py).",
     ]
     return "\n".join(lines) + "\n"
 

@@ -6,6 +6,8 @@ generates the dev split with fixed noise and logs, in original units (the data m
 - `val/mse`: mean squared error against the real poses (file units squared);
 - `val/noise_spread`: mean distance between two generations of the same utterance with different noise
   (0 for a deterministic model), in file units per value;
+- `val/bone_error_mean`, `val/bone_error_p95`: per-link length error against the training data's links
+  (`gesture_lit.skeleton.bone_length_error`), file units;
 - a figure of one dev utterance's wrist heights, generated against real, every `figure_every` validations.
 
 Iterations: under manual optimization Lightning's `global_step` counts every optimizer step, so a model
@@ -20,6 +22,7 @@ import torch
 
 from gesture_lit.eval.kde import kde_log_likelihood
 from gesture_lit.models.networks import length_mask
+from gesture_lit.skeleton import bone_length_error
 
 
 class TrainingDiverged(RuntimeError):
@@ -84,6 +87,10 @@ class GestureModule(L.LightningModule):
         second = unscale(torch.cat(second).double()).numpy()
         real = unscale(torch.cat(real).double()).numpy()
         n_sequences = sum(len(out["lengths"]) for out in self._val_outputs)
+        bones = {}
+        if hasattr(datamodule, "reference_link_lengths"):
+            error = bone_length_error([generated], datamodule.parents, datamodule.reference_link_lengths())
+            bones = {"val/bone_error_mean": error["mean"], "val/bone_error_p95": error["p95"]}
         score = kde_log_likelihood(generated, real, n_sequences=n_sequences)
         metrics = {
             "val/kde": float(score.mean),
@@ -91,6 +98,7 @@ class GestureModule(L.LightningModule):
             "val/mse": float(np.mean((generated - real) ** 2)),
             "val/noise_spread": float(np.mean(np.abs(generated - second))),
             "val/real_spread": float(np.mean(np.abs(real - real.mean(axis=0)))),
+            **bones,
         }
         self.log_dict(metrics, prog_bar=False)
         self.log("val_kde", metrics["val/kde"], prog_bar=True, logger=False)
