@@ -35,6 +35,10 @@ net:
   embed_dim: 64      # width of the per-frame linear layers before the LSTMs (paper: 64)
   hidden_size: 128   # LSTM hidden units per direction (paper: 128)
   num_layers: 2      # stacked bidirectional LSTM layers (paper: 2)
+  # G's last layer keeps the skeleton: it gives link directions and lengths (within the training data's
+  # ranges), positions follow by forward kinematics (gesture_lit/models/networks.py SkeletonPose). The paper
+  # (false) outputs 33 free coordinates, whose bones stretch and whose spine wanders.
+  skeleton_output: false
 
 # Shared GAN optimisation settings (experiment presets set them; cgan ignores unroll_steps).
 gan:
@@ -43,6 +47,16 @@ gan:
   unroll_steps: 10      # k in Algorithm 1 (official code: 10)
   unroll_style: paper   # paper | official (see gesture_lit/models/gan.py)
   gradient_clip: null   # max grad norm of G and D; null: no clipping
+  # Evaluate and generate with an exponential moving average of G's weights (this decay per G step); null
+  # (paper) uses G's last weights. A GAN's last iterate oscillates; the average is steadier.
+  ema_decay: null
+  # Mode seeking (Mao et al. 2019): G's loss adds this weight / (distance between two samples for the same
+  # speech per distance between their noise vectors). 0 (paper): nothing stops G from ignoring z.
+  mode_seeking_weight: 0.0
+  # Variety loss (Gupta et al. 2018): G's loss adds this weight x the mean absolute error (scaled units) of the
+  # closest of variety_samples samples for the same speech to the real motion. 0 (paper): G learns only from D.
+  variety_weight: 0.0
+  variety_samples: 4
 
 # Deterministic baseline schedule (experiment presets set it).
 baseline:
@@ -74,3 +88,7 @@ eval:
   # A run whose samples with different noise differ by less than this fraction of the real data's spread
   # has collapsed (its generator ignores z); its metrics.json says so.
   collapse_fraction: 0.02
+  # Also score, with the same protocol and seeds, what brackets a model (metrics.json "references", Table 1's
+  # extra rows): the embedded corpus's true sampler (its own generator: the achievable ceiling) and real
+  # training motion assigned to the test speech at random (what a KDE gain that ignores speech looks like).
+  references: true

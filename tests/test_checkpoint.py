@@ -87,3 +87,11 @@ def test_evaluation_settings_apply_and_training_ones_are_refused(checkpoint):
         assert torch.equal(a, b)
     with pytest.raises(ValueError, match="not evaluation settings"):
         load_model(checkpoint, unroll_steps=3)
+
+
+def test_a_run_with_every_model_option_saves_a_checkpoint_that_loads_as_data(tmp_path, shared_cache):
+    options = ["net.skeleton_output=true", "gan.ema_decay=0.9", "gan.mode_seeking_weight=0.5"]
+    metrics = train(compose_config(["experiment=tiny", *options], tmp_path, shared_cache))
+    model = load_model(tmp_path / "checkpoints" / "last.ckpt")  # weights_only: plain values only inside
+    assert model.generator_ema is not None and model.hparams.skeleton_output
+    assert metrics["test"]["bone_length_error"]["mean"] < 0.5  # cm: the skeleton layer keeps the bones

@@ -149,3 +149,48 @@ def test_bad_unroll_settings_are_rejected():
         tiny_gan(unroll_style="bogus")
     with pytest.raises(ValueError, match="unroll_steps"):
         tiny_gan(unroll_steps=-1)
+
+
+def test_ema_weights_trail_the_generator_and_are_what_generation_uses():
+    torch.manual_seed(0)
+    model = tiny_gan(ema_decay=0.9)
+    start = copy.deepcopy(model.generator.state_dict())
+    fit_iterations(model, 6)
+    assert int(model.ema_updates) == 6
+    raw, average = model.generator.state_dict(), model.generator_ema.state_dict()
+    assert not same_state(raw, average) and not same_state(start, average)
+    batch = random_batch(3)
+    noise = torch.randn(3, 3)
+    model.eval()
+    with torch.no_grad():
+        by_ema = model.generator_ema(batch["speech"], noise, batch["lengths"])
+        assert torch.equal(model.generate(batch, noise), by_ema)
+        assert not torch.equal(model.generator(batch["speech"], noise, batch["lengths"]), by_ema)
+    # training steps use G itself, never the average
+    assert all(not p.requires_grad for p in model.generator_ema.parameters())
+
+
+def test_without_ema_generation_uses_the_generator():
+    model = tiny_gan()
+    assert model.generator_ema is None and "ema_updates" not in model.state_dict()
+    batch, noise = random_batch(2), torch.randn(2, 3)
+    with torch.no_grad():
+        assert torch.equal(
+            model.generate(batch, noise), model.generator(batch["speech"], noise, batch["lengths"])
+        )
+
+
+def test_mode_seeking_makes_samples_for_the_same_speech_differ():
+    spreads = {}
+    for weight in (0.0, 1.0):
+        torch.manual_seed(0)
+        model = tiny_gan(mode_seeking_weight=weight, unroll_steps=0, lr_generator=3e-2)
+        fit_iterations(model, 30)
+        batch = random_batch(4)
+        with torch.no_grad():
+            first = model.generate(batch, torch.randn(4, 3))
+            second = model.generate(batch, torch.randn(4, 3))
+        spreads[weight] = (first - second).abs().mean().item()
+    assert spreads[1.0] > 2 * spreads[0.0]
+    with pytest.raises(ValueError, match="mode_seeking_weight"):
+        tiny_gan(mode_seeking_weight=-1.0)

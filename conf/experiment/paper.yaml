@@ -5,12 +5,16 @@ net:
   embed_dim: 64
   hidden_size: 128
   num_layers: 2
+  skeleton_output: false  # 33 free coordinates
 gan:
   lr: 1.0e-4
   betas: [0.9, 0.999]
   unroll_steps: 10
   unroll_style: paper
   gradient_clip: null
+  ema_decay: null         # the last iterate's weights
+  mode_seeking_weight: 0.0
+  variety_weight: 0.0
 data:
   batch_size: 32
   chunk_frames: null      # whole sequences

@@ -14,5 +14,10 @@ train_noise: repeat              # one z per sequence during training (paper)
 eval_noise: ${noise.kind}        # noise kind for validation and generation
 chunk_frames: ${noise.F}
 p_repeat: ${noise.p_repeat}
+skeleton_output: ${net.skeleton_output}  # G's skeleton-keeping output layer (conf/train.yaml net)
+ema_decay: ${gan.ema_decay}      # evaluate with a moving average of G's weights (conf/train.yaml gan)
+mode_seeking_weight: ${gan.mode_seeking_weight}  # G pays for ignoring its noise (conf/train.yaml gan)
+variety_weight: ${gan.variety_weight}        # G learns the real motion from its closest sample (conf/train.yaml gan)
+variety_samples: ${gan.variety_samples}
 figure_every: 1                  # log a wrist-height figure every N validations
 validation_seed: 1234            # fixed noise for dev-set validation

@@ -9,6 +9,18 @@ One training iteration (one `training_step` call):
 5. restore D to what was saved, so the unrolled steps only shaped G's update.
 `unroll_steps = 0` is a plain conditional GAN.
 
+Two options that are not in the paper (off in `experiment=paper`):
+- `skeleton_output`: G's last layer keeps the skeleton (`networks.SkeletonPose`: link directions and lengths
+  in the training data's ranges, positions by forward kinematics) instead of 33 free coordinates;
+- `ema_decay`: evaluation and generation use an exponential moving average of G's weights (updated after
+  every G step, with a warm-up `min(decay, (1 + n) / (10 + n))` over the first updates); training uses G;
+- `mode_seeking_weight`: G's loss adds weight / (ratio + 1e-5), ratio = mean |G(s, z1) - G(s, z2)| /
+  mean |z1 - z2| over two noise draws for the same speech (Mao et al., "Mode seeking generative adversarial
+  networks for diverse image synthesis", CVPR 2019): a generator that ignores its noise pays for it;
+- `variety_weight`: G's loss adds weight x the mean absolute error (scaled units) between the real motion and
+  the closest of `variety_samples` samples for its speech (the "variety loss" of Gupta et al., "Social GAN",
+  CVPR 2018): a direct signal of what the real motion is, which does not average G's modes together.
+
 `unroll_style="official"` reproduces the authors' released code instead, which differs in two ways: every
 unrolled step reuses the first batch and its fake samples, and the optimizer state is not restored (Adam's
 moments keep the unrolled steps' updates).
@@ -49,6 +61,13 @@ class GanModule(GestureModule):
         train_noise: noise kind during training ("repeat": one z per sequence, as in the paper).
         eval_noise: noise kind for validation and generation ("variating" is Algorithm 2, the Proposed rows).
         chunk_frames, p_repeat: Algorithm 2's chunk length F and repeat probability.
+        skeleton_output: G ends in the skeleton-keeping layer; needs `skeleton`.
+        skeleton: the data's skeleton statistics (`GestureDataModule.skeleton_statistics`, set by the
+            training script like the dimensions).
+        ema_decay: None (paper) or the decay of the moving average of G's weights used for evaluation.
+        mode_seeking_weight: weight of the mode-seeking term in G's loss (0 in the paper).
+        variety_weight, variety_samples: weight of the variety term in G's loss (0 in the paper) and how many
+            samples per speech it takes the closest of.
         figure_every, validation_seed: see `GestureModule`.
     """
 
@@ -70,6 +89,12 @@ class GanModule(GestureModule):
         eval_noise: str = "repeat",
         chunk_frames: int = 40,
         p_repeat: float = 0.5,
+        skeleton_output: bool = False,
+        skeleton: dict | None = None,
+        ema_decay: float | None = None,
+        mode_seeking_weight: float = 0.0,
+        variety_weight: float = 0.0,
+        variety_samples: int = 4,
         figure_every: int = 1,
         validation_seed: int = 1234,
     ):
@@ -78,10 +103,33 @@ class GanModule(GestureModule):
             raise ValueError(f"model.unroll_style must be one of {UNROLL_STYLES}, got {unroll_style!r}")
         if unroll_steps < 0:
             raise ValueError(f"model.unroll_steps must be >= 0, got {unroll_steps}")
+        if skeleton_output and skeleton is None:
+            raise ValueError("model.skeleton_output needs the data's skeleton statistics (skeleton=...)")
+        if not mode_seeking_weight >= 0.0:
+            raise ValueError(f"model.mode_seeking_weight must be >= 0, got {mode_seeking_weight}")
+        if not variety_weight >= 0.0 or variety_samples < 1:
+            raise ValueError(
+                f"model.variety_weight must be >= 0 and variety_samples >= 1, got {variety_weight}, {variety_samples}"
+            )
+        if ema_decay is not None and not 0.0 < ema_decay < 1.0:
+            raise ValueError(f"model.ema_decay must be null or in (0, 1), got {ema_decay}")
         betas = tuple(float(b) for b in betas)  # plain floats, so checkpoints load with weights_only=True
         self.save_hyperparameters()
         self.automatic_optimization = False
-        self.generator = Generator(speech_dim, noise_dim, pose_dim, embed_dim, hidden_size, num_layers)
+        self.generator = Generator(
+            speech_dim,
+            noise_dim,
+            pose_dim,
+            embed_dim,
+            hidden_size,
+            num_layers,
+            skeleton=skeleton if skeleton_output else None,
+        )
+        # The moving average of G's weights (a copy that no optimizer steps), and how many updates it has had.
+        self.generator_ema = None
+        if ema_decay:
+            self.generator_ema = copy.deepcopy(self.generator).requires_grad_(False)
+            self.register_buffer("ema_updates", torch.zeros((), dtype=torch.long))
         self.discriminator = Discriminator(pose_dim, speech_dim, embed_dim, hidden_size, num_layers)
         self.steps_per_iteration = unroll_steps + 2
         self.batches_per_iteration = unroll_steps + 1 if unroll_style == "paper" else 1
@@ -107,10 +155,22 @@ class GanModule(GestureModule):
         )
 
     def generate(self, batch: dict, noise: torch.Tensor | None = None) -> torch.Tensor:
-        """Scaled poses (B, T, pose_dim) for the batch's speech; noise of `eval_noise` kind drawn if None."""
+        """Scaled poses (B, T, pose_dim) for the batch's speech; noise of `eval_noise` kind drawn if None.
+        Uses the moving average of G's weights where `ema_decay` is set."""
         if noise is None:
             noise = self.noise_for(batch)
-        return self.generator(batch["speech"], noise.to(self.device), batch["lengths"])
+        generator = self.generator_ema if self.generator_ema is not None else self.generator
+        return generator(batch["speech"], noise.to(self.device), batch["lengths"])
+
+    @torch.no_grad()
+    def _update_ema(self) -> None:
+        if self.generator_ema is None:
+            return
+        n = int(self.ema_updates)
+        decay = min(self.hparams.ema_decay, (1 + n) / (10 + n))
+        for average, current in zip(self.generator_ema.parameters(), self.generator.parameters()):
+            average.lerp_(current, 1.0 - decay)
+        self.ema_updates += 1
 
     # -- Algorithm 1 ------------------------------------------------------------------------------------
     def _fake(self, batch: dict) -> torch.Tensor:
@@ -157,18 +217,44 @@ class GanModule(GestureModule):
         }
 
     def _generator_step(self, batch: dict, opt_g) -> dict:
+        hp = self.hparams
         mask = length_mask(batch["lengths"], batch["motion"].shape[1])
-        fake_logits = self.discriminator(self._fake(batch), batch["speech"], batch["lengths"])
+        # Samples per sequence's speech: the mode-seeking term needs 2, the variety term `variety_samples`.
+        n_samples = max(2 if hp.mode_seeking_weight else 1, hp.variety_samples if hp.variety_weight else 1)
+        many = {
+            "speech": batch["speech"].repeat(n_samples, 1, 1),
+            "lengths": batch["lengths"].repeat(n_samples),
+        }
+        noise = self.noise_for(many, kind=hp.train_noise).to(self.device)
+        fakes = self.generator(many["speech"], noise, many["lengths"]).unflatten(0, (n_samples, -1))
+        fake_logits = self.discriminator(fakes[0], batch["speech"], batch["lengths"])
         loss = masked_mean(
             F.binary_cross_entropy_with_logits(fake_logits, torch.ones_like(fake_logits), reduction="none"),
             mask,
         )
+        stats = {"g_loss": loss.detach()}
+        if hp.mode_seeking_weight:
+            # Mode seeking (Mao et al. 2019): distance between two fakes for the same speech per distance between
+            # their noise; the loss 1 / (ratio + eps) pushes hardest where G ignores z and fades as samples spread.
+            z = noise.unflatten(0, (n_samples, -1))
+            ratio = masked_mean((fakes[0] - fakes[1]).abs(), mask) / (z[0] - z[1]).abs().mean()
+            loss = loss + hp.mode_seeking_weight / (ratio + 1e-5)
+            stats["mode_seeking_ratio"] = ratio.detach()
+        if hp.variety_weight:
+            # Variety loss (Gupta et al. 2018): the mean absolute error to the real motion of the closest of the
+            # samples only, so G is taught the real motion without being pulled to the average of its modes.
+            errors = (fakes - batch["motion"].unsqueeze(0)).abs().mean(-1)  # (n_samples, B, T)
+            per_sequence = (errors * mask).sum(-1) / mask.sum(-1).clamp(min=1)  # (n_samples, B)
+            variety = per_sequence.min(dim=0).values.mean()
+            loss = loss + hp.variety_weight * variety
+            stats["variety_error"] = variety.detach()
         opt_g.zero_grad()
         self.manual_backward(loss)
         grad_norm = self.grad_norm(self.generator.parameters())
         self._clip(opt_g)
         opt_g.step()
-        return {"g_loss": loss.detach(), "grad_norm_g": grad_norm}
+        self._update_ema()
+        return {**stats, "grad_norm_g": grad_norm}
 
     def _clip(self, optimizer) -> None:
         if self.hparams.gradient_clip:
@@ -214,4 +300,7 @@ class GanModule(GestureModule):
             "train/grad_norm_d": stats["grad_norm_d"],
             "train/grad_norm_g": g_stats["grad_norm_g"],
         }
+        for key in ("mode_seeking_ratio", "variety_error"):
+            if key in g_stats:
+                logged[f"train/{key}"] = g_stats[key]
         self.log_dict(logged, on_step=True, on_epoch=True, batch_size=len(first["lengths"]))

@@ -248,12 +248,105 @@ class _MaskedBiLSTM(nn.Module):
         return x
 
 
+class SkeletonPose(nn.Module):
+    """Per-frame features -> poses that keep the skeleton (the generator's `skeleton` output layer).
+
+    A linear layer gives, per frame, values that one rule maps into the training data's ranges,
+    min + (max - min) * sigmoid(output): each root joint's position (a box), each link's length (a rigid bone's
+    range is a point: its length is kept exactly) and each coordinate of each link's direction (a box around
+    the directions seen in training, normalised to unit length: no arm points where no training arm did).
+    Positions follow by forward kinematics down the links (world-frame offsets), in file units, and are then
+    scaled as the data is (`scale_centre`, `scale_half`: the motion scaler).
+
+    Args (file units, plain lists as `gesture_lit.skeleton.skeleton_statistics` gives them):
+        in_dim: features per frame.
+        parents: (J,) nearest generated ancestor of each joint, -1 for a root.
+        root_min, root_max: (n_roots, 3); link_min, link_max: (n_links,);
+        direction_min, direction_max: (n_links, 3).
+        scale_centre, scale_half: (3J,) the motion scaler: scaled = (x - centre) / half.
+    """
+
+    def __init__(
+        self,
+        in_dim: int,
+        parents: list[int],
+        root_min: list,
+        root_max: list,
+        link_min: list,
+        link_max: list,
+        direction_min: list,
+        direction_max: list,
+        scale_centre: list,
+        scale_half: list,
+    ):
+        super().__init__()
+        from gesture_lit.skeleton import topological_order
+
+        self.parents = [int(p) for p in parents]
+        self.roots = [j for j, p in enumerate(self.parents) if p < 0]
+        self.link_children = [j for j, p in enumerate(self.parents) if p >= 0]
+        self.order = topological_order(self.parents)
+        n_roots, n_links = len(self.roots), len(self.link_children)
+        if not n_roots:
+            raise ValueError("networks.py: a skeleton needs at least one root joint (parent -1)")
+        as_tensor = functools.partial(torch.as_tensor, dtype=torch.float32)
+        shapes = {"root_min": (n_roots, 3), "root_max": (n_roots, 3), "link_min": (n_links,),
+                  "link_max": (n_links,), "direction_min": (n_links, 3), "direction_max": (n_links, 3),
+                  "scale_centre": (3 * len(parents),), "scale_half": (3 * len(parents),)}  # fmt: skip
+        values = dict(root_min=root_min, root_max=root_max, link_min=link_min, link_max=link_max,
+                      direction_min=direction_min, direction_max=direction_max, scale_centre=scale_centre,
+                      scale_half=scale_half)  # fmt: skip
+        for name, value in values.items():
+            tensor = as_tensor(value).reshape(-1)
+            if tensor.numel() != int(torch.tensor(shapes[name]).prod()):
+                raise ValueError(
+                    f"networks.py: skeleton {name} must have shape {shapes[name]}, got {len(tensor)} values"
+                )
+            self.register_buffer(name, tensor.reshape(shapes[name]), persistent=False)
+        self.linear = nn.Linear(in_dim, 3 * n_roots + 4 * n_links)
+        with torch.no_grad():  # start near the middle of every range
+            self.linear.weight.mul_(0.1)
+            self.linear.bias.zero_()
+
+    @property
+    def pose_dim(self) -> int:
+        return 3 * len(self.parents)
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:
+        """h (B, T, in_dim) -> scaled poses (B, T, 3J)."""
+        raw = self.linear(h)
+        n_roots, n_links = len(self.roots), len(self.link_children)
+        raw_root, raw_direction, raw_length = raw.split([3 * n_roots, 3 * n_links, n_links], dim=-1)
+        root = self.root_min + (self.root_max - self.root_min) * torch.sigmoid(
+            raw_root.unflatten(-1, (n_roots, 3))
+        )
+        direction = F.normalize(
+            self.direction_min
+            + (self.direction_max - self.direction_min)
+            * torch.sigmoid(raw_direction.unflatten(-1, (n_links, 3))),
+            dim=-1,
+        )
+        length = self.link_min + (self.link_max - self.link_min) * torch.sigmoid(raw_length)
+        offset = direction * length.unsqueeze(-1)
+        where_root = {j: k for k, j in enumerate(self.roots)}
+        where_link = {j: k for k, j in enumerate(self.link_children)}
+        positions: list[torch.Tensor | None] = [None] * len(self.parents)
+        for j in self.order:
+            if j in where_root:
+                positions[j] = root[..., where_root[j], :]
+            else:
+                positions[j] = positions[self.parents[j]] + offset[..., where_link[j], :]
+        pose = torch.stack(positions, dim=-2).flatten(-2)
+        return (pose - self.scale_centre) / self.scale_half
+
+
 class Generator(nn.Module):
     """Speech + noise -> pose sequence.
 
     speech (B, T, speech_dim) and noise z each -> Linear -> leaky ReLU (embed_dim); concatenated
     (2 * embed_dim) -> bidirectional LSTM (hidden_size, num_layers) -> leaky ReLU -> per-frame Linear
-    -> pose (B, T, pose_dim).
+    -> pose (B, T, pose_dim). With `skeleton` (see `SkeletonPose`) the last layer keeps the skeleton instead:
+    link directions and lengths, positions by forward kinematics.
     """
 
     def __init__(
@@ -265,6 +358,7 @@ class Generator(nn.Module):
         hidden_size: int = 128,
         num_layers: int = 2,
         dropout: float = 0.0,
+        skeleton: dict | None = None,
     ):
         super().__init__()
         self.speech_dim = speech_dim
@@ -273,7 +367,14 @@ class Generator(nn.Module):
         self.speech_embed = nn.Linear(speech_dim, embed_dim)
         self.noise_embed = nn.Linear(noise_dim, embed_dim)
         self.bilstm = _MaskedBiLSTM(2 * embed_dim, hidden_size, num_layers, dropout)
-        self.to_pose = nn.Linear(2 * hidden_size, pose_dim)
+        if skeleton is None:
+            self.to_pose = nn.Linear(2 * hidden_size, pose_dim)
+        else:
+            self.to_pose = SkeletonPose(2 * hidden_size, **skeleton)
+            if self.to_pose.pose_dim != pose_dim:
+                raise ValueError(
+                    f"networks.py: the skeleton has {self.to_pose.pose_dim} pose values, pose_dim is {pose_dim}"
+                )
 
     def forward(self, speech: torch.Tensor, noise: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """Generate poses.
