@@ -9,6 +9,9 @@
   (`GestureDataModule.state_dict`, see `gesture_lit.skeleton.skeleton_to_data`).
 
 A new model class is added to `MODEL_CLASSES` (one line) beside its module and config.
+
+`write_generation_checkpoint` writes the part of a training checkpoint that generation needs (no
+discriminator, no optimizer states): the shipped model (`gesture_lit/pretrained/`) is one.
 """
 
 from __future__ import annotations
@@ -28,6 +31,11 @@ MODEL_CLASSES = {
 
 # Model arguments that change how a trained model generates, not what was trained: a run may set them anew.
 EVALUATION_MODEL_KEYS = ("eval_noise", "chunk_frames", "p_repeat")
+
+
+# A checkpoint written by `write_generation_checkpoint` lacks the weights under these prefixes (the critic's).
+GENERATION_ONLY = "gesture_lit_generation_only"
+TRAINING_ONLY_PREFIXES = ("discriminator.",)
 
 
 class CheckpointError(ValueError):
@@ -72,9 +80,38 @@ def load_model(path: str | Path, target: str | None = None, **evaluation_setting
     if any(not isinstance(k, str) or k.startswith("_") for k in hparams):
         raise CheckpointError(f"{path}: unexpected hyper-parameter names {sorted(map(str, hparams))}")
     hparams.update({k: v for k, v in evaluation_settings.items() if v is not None and k in hparams})
+    generation_only = bool(state.get(GENERATION_ONLY))
     try:
         model = cls(**hparams)
-        model.load_state_dict(state["state_dict"])
+        missing, unexpected = model.load_state_dict(state["state_dict"], strict=not generation_only)
+        if generation_only and (
+            unexpected or [k for k in missing if not k.startswith(TRAINING_ONLY_PREFIXES)]
+        ):
+            raise ValueError(f"missing {missing}, unexpected {unexpected}")
     except Exception as error:
         raise CheckpointError(f"{path}: does not fit {cls.__name__} ({error})") from None
     return model.eval()
+
+
+def write_generation_checkpoint(source: str | Path, target: str | Path) -> Path:
+    """Copy of the checkpoint `source` with only what generation needs: the generator's weights (and their
+    moving average), hyper-parameters, config, scalers and skeleton; written atomically to `target`."""
+    from gesture_lit.atomic import atomic_open
+
+    state = read_checkpoint(source)
+    load_model(source)  # it must load as it is
+    kept = {k: v for k, v in state["state_dict"].items() if not k.startswith(TRAINING_ONLY_PREFIXES)}
+    slim = {
+        "state_dict": kept,
+        "hyper_parameters": state.get("hyper_parameters") or {},
+        "config": state.get("config"),
+        "GestureDataModule": state.get("GestureDataModule"),
+        "global_step": state.get("global_step"),
+        GENERATION_ONLY: True,
+    }
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_open(target, "wb") as handle:
+        torch.save(slim, handle)
+    load_model(target)  # and so must the copy
+    return target

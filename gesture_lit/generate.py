@@ -6,7 +6,7 @@
 For each of `samples` noise seeds (seed, seed + 1, ...) it writes `<wav name>_sample<k>.npy` (T x 33 poses,
 file units, 20 fps), `.bvh` (the full skeleton, by inverse kinematics, see `gesture_lit.export`) and, with
 video=true, `.mp4` (stick figure with the speech as sound track). Without `ckpt` it takes the most recent run
-under outputs/. Features are extracted with the training run's settings and scaled with its scalers, both read
+under outputs/, or, where there is none, the model shipped inside the package (`gesture_lit/pretrained/`). Features are extracted with the training run's settings and scaled with its scalers, both read
 from the checkpoint, which is data: loading it runs no code from it (see `gesture_lit.checkpoint`).
 """
 
@@ -61,9 +61,18 @@ def find_checkpoint(ckpt: str | None, outputs: Path, which: str = "last") -> Pat
         raise GenerateError(f"which must be last or best, got {which!r}")
     if ckpt is None:
         candidates = sorted(outputs.glob(f"**/checkpoints/{which}.ckpt"), key=lambda p: p.stat().st_mtime)
-        if not candidates:
+        if candidates:
+            return candidates[-1]
+        from gesture_lit.pretrained import SHIPPED_CHECKPOINT, SHIPPED_FACTS
+
+        if not SHIPPED_CHECKPOINT.is_file():
             raise GenerateError(f"no trained run found under {outputs} (give ckpt=<run folder or .ckpt>)")
-        return candidates[-1]
+        print(
+            f"generate: no run under {outputs}; using the model shipped with gesture-lit ({SHIPPED_CHECKPOINT}, "
+            f"trained by the command in {SHIPPED_FACTS.name})",
+            file=sys.stderr,
+        )
+        return SHIPPED_CHECKPOINT
     path = Path(ckpt).expanduser()
     if path.is_dir():
         path = path / "checkpoints" / f"{which}.ckpt"

@@ -1,0 +1,74 @@
+"""The model shipped inside the package: `python generate.py audio=<wav>` uses it when no run is found.
+
+    default.ckpt   the default preset's generator (`write_generation_checkpoint`: no discriminator, no
+                   optimizer states), with its scalers, feature settings and skeleton, so generation needs
+                   neither the training corpus nor a run folder
+    default.json   its test metrics and the exact command that trained it
+
+To replace it with another run's model (a maintainer's step, then commit both files):
+
+    python -m gesture_lit.pretrained <run folder> [--which last|best]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+SHIPPED_CHECKPOINT = Path(__file__).with_name("default.ckpt")
+SHIPPED_FACTS = Path(__file__).with_name("default.json")
+
+# What of a run's metrics.json the facts keep.
+FACT_KEYS = ("row", "model", "seed", "iterations", "fit_seconds", "test", "ground_truth", "references")
+
+
+def ship(
+    run_folder: str | Path,
+    which: str = "last",
+    checkpoint: Path = SHIPPED_CHECKPOINT,
+    facts_path: Path = SHIPPED_FACTS,
+) -> tuple[Path, Path]:
+    """Write the run's checkpoint and facts as the shipped model (or to the paths given); returns them."""
+    import yaml
+
+    from gesture_lit.atomic import write_json_atomic
+    from gesture_lit.checkpoint import write_generation_checkpoint
+
+    run_folder = Path(run_folder)
+    metrics = json.loads((run_folder / "metrics.json").read_text())
+    if metrics.get("status") != "ok":
+        raise ValueError(
+            f"{run_folder}: the run is marked {metrics.get('status')!r}, not ok; not shipping it"
+        )
+    overrides = yaml.safe_load((run_folder / ".hydra" / "overrides.yaml").read_text()) or []
+    write_generation_checkpoint(run_folder / "checkpoints" / f"{which}.ckpt", checkpoint)
+    facts = {
+        "command": " ".join(["python train.py", *overrides]),
+        "checkpoint": f"{which}.ckpt of {run_folder.name}",
+        **{k: metrics[k] for k in FACT_KEYS if k in metrics},
+    }
+    write_json_atomic(facts_path, facts)
+    return checkpoint, facts_path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m gesture_lit.pretrained", description=__doc__.split("\n")[0]
+    )
+    parser.add_argument("run_folder", type=Path, help="a finished run folder (metrics.json, checkpoints/)")
+    parser.add_argument("--which", choices=("last", "best"), default="last", help="which checkpoint to ship")
+    args = parser.parse_args(argv)
+    try:
+        paths = ship(args.run_folder, args.which)
+    except (OSError, ValueError) as error:
+        print(f"pretrained: {error}", file=sys.stderr)
+        return 2
+    for path in paths:
+        print(f"{path} ({path.stat().st_size / 1e6:.2f} MB)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
