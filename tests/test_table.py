@@ -369,3 +369,13 @@ def test_reference_rows_and_bone_and_timing_columns(tmp_path):
     assert rows["Unrolled-CGAN*"]["phrase_agreement"] == 0.6
     markdown = format_markdown(list(rows.values()))
     assert "| True sampler | -33.00 |" in markdown and "bone error (mean)" in markdown
+
+
+@pytest.mark.parametrize("content", ["null", "[]", "3"])
+def test_a_metrics_file_that_is_not_an_object_marks_its_job_missing(tmp_path, content):
+    write_job(tmp_path, 0, ["model=cgan"], metrics_for("CGAN*", -100.0))
+    folder = write_job(tmp_path, 1, ["model=baseline"])
+    (folder / "metrics.json").write_text(content)
+    rows = row_by_name(table_rows(collect_jobs(tmp_path)))
+    assert rows["Baseline"]["status"].startswith("missing") and "not a JSON object" in rows["Baseline"]["status"]
+    assert rows["CGAN*"]["kde_mean"] == -100.0

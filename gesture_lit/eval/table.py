@@ -160,10 +160,10 @@ def read_job(folder: Path) -> JobResult:
     else:
         try:
             metrics = json.loads(path.read_text())
+            if not isinstance(metrics, dict):  # `null`, a list, a number: nothing to read
+                metrics, status, reason = None, "missing", f"{path}: not a JSON object"
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-            status, reason = "missing", f"unreadable {path}: {error}"
-        if metrics is not None and not isinstance(metrics, dict):
-            metrics, status, reason = None, "missing", f"{path}: not a JSON object"
+            metrics, status, reason = None, "missing", f"unreadable {path}: {error}"
 
     row = (metrics or {}).get("row")
     if not row:
