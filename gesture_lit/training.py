@@ -12,6 +12,7 @@ import fcntl
 import hashlib
 import json
 import logging
+import math
 import os
 import shutil
 import time
@@ -19,6 +20,7 @@ import traceback
 from pathlib import Path
 
 import lightning as L
+import numpy as np
 import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
@@ -311,6 +313,18 @@ def fit_or_reuse(cfg: DictConfig, datamodule, output_dir: Path):
 
 
 INTEGER_KEYS = ("seed", "trainer.max_steps", "trainer.val_check_interval")
+# key -> (lowest value, whether the lowest is allowed, highest value or None): numbers that must be finite and
+# in range (a null value skips the check), checked before any feature extraction or training.
+RANGE_KEYS = {
+    "noise.F": (1, True, None),
+    "noise.p_repeat": (0.0, True, 1.0),
+    "gan.lr": (0.0, False, None),
+    "gan.gradient_clip": (0.0, False, None),
+    "gan.mode_seeking_weight": (0.0, True, None),
+    "gan.variety_weight": (0.0, True, None),
+    "gan.variety_samples": (1, True, None),
+    "gan.unroll_steps": (0, True, None),
+}
 
 
 def check_config(cfg: DictConfig) -> None:
@@ -321,6 +335,16 @@ def check_config(cfg: DictConfig) -> None:
             raise ValueError(f"{key} must be an integer, got {value!r}")
     if cfg.trainer.max_steps < 1 or cfg.trainer.val_check_interval < 1:
         raise ValueError("trainer.max_steps and trainer.val_check_interval must be >= 1 iteration")
+    for key, (low, low_allowed, high) in RANGE_KEYS.items():
+        value = OmegaConf.select(cfg, key)
+        if value is None:
+            continue
+        number = value if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
+        if not (math.isfinite(number) and (number > low or (low_allowed and number == low))) or (
+            high is not None and number > high
+        ):
+            bound = f"{'>=' if low_allowed else '>'} {low}" + (f" and <= {high}" if high is not None else "")
+            raise ValueError(f"{key} must be a finite number {bound}, got {value!r}")
 
 
 def train(cfg: DictConfig) -> dict:
@@ -359,7 +383,7 @@ def train(cfg: DictConfig) -> dict:
     first_seed_samples = samples[next(iter(samples))]
     figures = speed_histogram_figures(first_seed_samples, real, datamodule, metrics["row"])
     save_figures(figures, output_dir / "figures", trainer)
-    log_clip(first_seed_samples[0], datamodule, trainer, metrics["row"])
+    log_clip(samples, real, datamodule, trainer, metrics["row"], output_dir / "figures")
     metrics["figures"] = sorted(str(p) for p in (output_dir / "figures").glob("*.png"))
     metrics["problems"] = diagnose(metrics, metrics["train"], model.is_generative, cfg.eval.collapse_fraction)
     if metrics["problems"]:
@@ -393,19 +417,35 @@ def save_figures(figures: dict, folder: Path, trainer) -> None:
                 experiment.add_figure(f"test/speed_{name}", figure, global_step=0, close=False)
 
 
-def log_clip(motion, datamodule, trainer, label: str) -> None:
-    """A strip of frames of the first test utterance's generated motion, as a TensorBoard image."""
-    if trainer is None:
-        return
+def log_clip(samples: dict, real: list, datamodule, trainer, label: str, folder: Path) -> None:
+    """Frames of the first test utterance, real above two generations (the first two seeds), as
+    folder/generated_vs_real.png and a TensorBoard image. Figures never cost a run its results: a failure
+    to draw is logged and the run goes on."""
+    from matplotlib.image import imsave
+
     from gesture_lit.render import frame_strip
 
-    strip = frame_strip(
-        motion, fps=datamodule.settings.fps, joint_names=list(datamodule.settings.joints), title=label
-    )
-    for logger in trainer.loggers:
+    try:
+        fps, joints = datamodule.settings.fps, list(datamodule.settings.joints)
+        strips = [frame_strip(real[0], n_frames=8, fps=fps, joint_names=joints, title="real")]
+        for seed in list(samples)[:2]:
+            strips.append(
+                frame_strip(
+                    samples[seed][0], n_frames=8, fps=fps, joint_names=joints, title=f"{label}, seed {seed}"
+                )
+            )
+        image = np.concatenate(strips, axis=0)
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = folder / f".generated_vs_real.{os.getpid()}.png"
+        imsave(tmp, np.ascontiguousarray(image), format="png")
+        os.replace(tmp, folder / "generated_vs_real.png")
+    except (ValueError, OSError) as error:
+        log.warning("no frame strip for this run: %s", error)
+        return
+    for logger in trainer.loggers if trainer is not None else []:
         experiment = getattr(logger, "experiment", None)
         if hasattr(experiment, "add_image"):
-            experiment.add_image("test/generated_frames", strip, global_step=0, dataformats="HWC")
+            experiment.add_image("test/generated_vs_real", image, global_step=0, dataformats="HWC")
 
 
 def _flatten(tree: dict, prefix: str = "") -> dict:

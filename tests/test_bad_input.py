@@ -332,3 +332,31 @@ def test_non_integer_max_steps_fails_naming_the_key(tmp_path):
     assert "trainer.max_steps" in report and "'abc'" in report, report[-2000:]
     assert list((tmp_path / "log").rglob("metrics.json")) == []
     assert list((tmp_path / "log").rglob("*.ckpt")) == []
+
+
+def test_bvh_with_no_frames_names_the_file(tmp_path):
+    utterance = make_utterance(tmp_path, bvh=bvh_text(seconds=0.0))
+    assert_one_error(utterance, tmp_path / "cache", str(utterance.bvh), "no motion frames")
+
+
+@pytest.mark.parametrize(
+    "override, key",
+    [
+        ("noise.F=0", "noise.F"),
+        ("noise.F=-5", "noise.F"),
+        ("noise.p_repeat=1.5", "noise.p_repeat"),
+        ("gan.lr=nan", "gan.lr"),
+        ("gan.lr=-1", "gan.lr"),
+        ("gan.lr=0", "gan.lr"),
+        ("gan.variety_weight=-1", "gan.variety_weight"),
+        ("gan.gradient_clip=inf", "gan.gradient_clip"),
+    ],
+)
+def test_bad_numbers_fail_before_anything_runs_naming_the_key(override, key, tmp_path):
+    from conftest import compose_config
+
+    from gesture_lit.training import check_config
+
+    with pytest.raises(ValueError, match=rf"^{re.escape(key)} must be a finite number"):
+        check_config(compose_config(["noise=variating", override], tmp_path, tmp_path / "cache"))
+    check_config(compose_config(["noise=variating"], tmp_path, tmp_path / "cache"))  # the defaults pass

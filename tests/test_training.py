@@ -28,7 +28,7 @@ def test_each_model_config_trains_and_writes_metrics(model, tmp_path, shared_cac
         accumulator = EventAccumulator(str(event_file))
         accumulator.Reload()
         tags |= set(accumulator.Tags()["images"])
-    assert {"test/generated_frames", "test/speed_wrists"} <= tags
+    assert {"test/generated_vs_real", "test/speed_wrists"} <= tags
     checkpoint = torch.load(tmp_path / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
     assert checkpoint["config"]["model"]["_target_"] == cfg.model._target_
     assert "GestureDataModule" in checkpoint and "scalers" in checkpoint["GestureDataModule"]
@@ -41,7 +41,14 @@ def test_each_model_config_trains_and_writes_metrics(model, tmp_path, shared_cac
         "speed_all.png",
         "speed_shoulders.png",
         "speed_wrists.png",
+        "generated_vs_real.png",
     }
+    # the measures the model-quality issue asks for, beside the references that bracket them
+    assert 0.0 <= written["test"]["bone_length_error"]["mean"] <= written["test"]["bone_length_error"]["p95"]
+    assert {"phrase_agreement", "beat_error_s"} <= set(motion["speech_timing"])
+    references = written["references"]
+    assert set(references) == {"true_sampler", "mismatched_real_motion"}
+    assert references["true_sampler"]["bone_length_error"]["mean"] < 0.5
     if model == "baseline":
         assert written["test"]["noise_spread"] == 0.0
         assert motion["diversity"] == 0.0

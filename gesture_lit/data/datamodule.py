@@ -283,6 +283,8 @@ class GestureDataModule(L.LightningDataModule):
         # The BVH hierarchy of the first training file, as data (`gesture_lit.skeleton.skeleton_to_data`):
         # the links between the generated joints and the skeleton that exports write; in the checkpoint.
         self.skeleton: dict | None = None
+        # Nearest generated ancestor of each pose joint (-1 for a root), from the skeleton; set by `setup`.
+        self.parents: list[int] = []
 
     # -- preparation -------------------------------------------------------------------------------------
     def prepare_data(self) -> None:
@@ -311,6 +313,8 @@ class GestureDataModule(L.LightningDataModule):
             }
         if self.skeleton is None:
             self.skeleton = skeleton_to_data(load_bvh(self.splits["train"][0].bvh))
+        # Checked now: a joint missing from the hierarchy, or two names for one node, is an error here.
+        self.parents = joint_parents(skeleton_from_data(self.skeleton), self.settings.joints)
         for split in ("train", "dev", "test"):
             items = [self.scale(item) for item in self.features[split]]
             names = [u.name for u in self.splits[split]]
@@ -341,11 +345,6 @@ class GestureDataModule(L.LightningDataModule):
     @property
     def pose_dim(self) -> int:
         return self.features["train"][0]["motion"].shape[1]
-
-    @property
-    def parents(self) -> list[int]:
-        """Nearest generated ancestor of each pose joint (-1 for a root); see `gesture_lit.skeleton`."""
-        return joint_parents(skeleton_from_data(self.skeleton), self.settings.joints)
 
     def reference_link_lengths(self):
         """(n_links,) mean length of each link over the training poses, file units."""

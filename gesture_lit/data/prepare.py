@@ -73,6 +73,8 @@ def extract_utterance(utterance: Utterance, settings: FeatureSettings) -> dict[s
     speech = np.concatenate([prosody[:n_speech], mfcc[:n_speech]], axis=1)
 
     bvh = load_bvh(utterance.bvh)
+    if bvh.n_frames == 0:
+        raise ValueError(f"{utterance.bvh}: no motion frames ('Frames: 0')")
     positions = bvh.positions(translation_channels=settings.translation_channels)[
         :, bvh.index(settings.joints)
     ]
