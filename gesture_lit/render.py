@@ -195,10 +195,12 @@ def frame_strip(
     joint_names: Sequence[str] = UPPER_BODY_JOINTS,
     size: tuple[int, int] = (480, 240),
     title: str | None = None,
+    bones=None,
 ) -> np.ndarray:
     """`n_frames` evenly spaced frames of a motion side by side: an (H, n_frames * W, 3) uint8 image
-    (for TensorBoard, where a strip of frames stands in for a video)."""
-    positions, pairs, joint_names = _prepare(positions, fps, joint_names, None, None, "frame strip")
+    (for TensorBoard, where a strip of frames stands in for a video). `bones`: (parent, child) pairs of
+    names or indices; default the upper-body chains."""
+    positions, pairs, joint_names = _prepare(positions, fps, joint_names, bones, None, "frame strip")
     figure = StickFigure(positions, pairs, joint_names, fps, size, title)
     frames = np.linspace(0, len(positions) - 1, n_frames).round().astype(int)
     return np.concatenate([figure.draw(int(f)).copy() for f in frames], axis=1)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import functools
 import hashlib
 import json
 import logging
@@ -35,6 +36,7 @@ from gesture_lit.eval.evaluate import (
 )
 from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.base import TrainingDiverged
+from gesture_lit.skeleton import links
 
 log = logging.getLogger(__name__)
 
@@ -427,13 +429,10 @@ def log_clip(samples: dict, real: list, datamodule, trainer, label: str, folder:
 
     try:
         fps, joints = datamodule.settings.fps, list(datamodule.settings.joints)
-        strips = [frame_strip(real[0], n_frames=8, fps=fps, joint_names=joints, title="real")]
-        for seed in list(samples)[:2]:
-            strips.append(
-                frame_strip(
-                    samples[seed][0], n_frames=8, fps=fps, joint_names=joints, title=f"{label}, seed {seed}"
-                )
-            )
+        bones = links(datamodule.parents)  # from the skeleton's hierarchy, whatever the joints are named
+        draw = functools.partial(frame_strip, n_frames=8, fps=fps, joint_names=joints, bones=bones)
+        strips = [draw(real[0], title="real")]
+        strips += [draw(samples[seed][0], title=f"{label}, seed {seed}") for seed in list(samples)[:2]]
         image = np.concatenate(strips, axis=0)
         folder.mkdir(parents=True, exist_ok=True)
         tmp = folder / f".generated_vs_real.{os.getpid()}.png"

@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 import torch
 from conftest import compose_config, run_train_script
@@ -154,3 +155,19 @@ def test_a_failing_multirun_job_is_recorded_and_the_sweep_goes_on(tmp_path, shar
     failed, ok = (json.loads(p.read_text()) for p in jobs)
     assert failed["status"] == "failed" and "max_steps" in failed["error"]
     assert ok["status"] in ("ok", "failed") and "test" in ok
+
+
+def test_frame_strips_draw_any_skeleton_and_never_cost_the_results(tmp_path, caplog):
+    from types import SimpleNamespace
+
+    from gesture_lit.training import log_clip
+
+    joints = ["spine", "spine.001", "upper_arm.L", "forearm.L"]  # no name the fixed chains know
+    datamodule = SimpleNamespace(settings=SimpleNamespace(fps=20.0, joints=joints), parents=[-1, 0, 1, 2])
+    rng = np.random.default_rng(0)
+    motion = rng.normal(size=(30, 12)).cumsum(axis=0)
+    log_clip({0: [motion], 1: [motion + 1]}, [motion], datamodule, None, "model", tmp_path / "figures")
+    assert (tmp_path / "figures" / "generated_vs_real.png").stat().st_size > 1000
+    # a motion that cannot be drawn (wrong number of columns): a warning, no exception, no figure
+    log_clip({0: [motion[:, :5]]}, [motion[:, :5]], datamodule, None, "model", tmp_path / "other")
+    assert "no frame strip" in caplog.text and not (tmp_path / "other").exists()
