@@ -43,6 +43,7 @@ net:
 # Shared GAN optimisation settings (experiment presets set them; cgan ignores unroll_steps).
 gan:
   lr: 1.0e-4            # Adam learning rate of G and D (paper: 1e-4)
+  lr_generator: ${gan.lr}   # G's own learning rate where it differs (two time scales; paper: the same)
   betas: [0.9, 0.999]   # Adam betas (paper: PyTorch's defaults)
   unroll_steps: 10      # k in Algorithm 1 (official code: 10)
   unroll_style: paper   # paper | official (see gesture_lit/models/gan.py)

@@ -8,7 +8,7 @@ clavicle) changes length when they rotate; the others are rigid bones.
 
 - `joint_parents`: the links, from a BVH hierarchy.
 - `skeleton_statistics`: what a skeleton-keeping output layer needs from the training poses (root box, link
-  length ranges, link direction boxes).
+  length ranges, mean link directions).
 - `link_lengths`, `bone_length_error`: the per-link length error of poses against reference lengths, the
   measure reported for every model (cm on the embedded corpus).
 - `skeleton_to_data` / `skeleton_from_data`: a BVH hierarchy as plain lists and numbers, so a checkpoint
@@ -96,7 +96,7 @@ def skeleton_statistics(sequences: Sequence[np.ndarray], parents: Sequence[int])
 
     root_min, root_max: (n_roots, 3) box of the positions of the joints without a parent.
     link_min, link_max: (n_links,) range of each link's length.
-    direction_min, direction_max: (n_links, 3) range of each coordinate of each link's unit direction.
+    mean_direction: (n_links, 3) unit mean direction of each link.
     """
     frames = np.concatenate([np.asarray(s, np.float64) for s in sequences])
     joints = frames.reshape(len(frames), len(parents), 3)
@@ -106,16 +106,17 @@ def skeleton_statistics(sequences: Sequence[np.ndarray], parents: Sequence[int])
     if pairs:
         parent, child = np.array(pairs).T
         directions = (joints[:, child] - joints[:, parent]) / np.maximum(lengths[..., None], 1e-12)
+        mean = directions.mean(axis=0)
+        mean /= np.maximum(np.linalg.norm(mean, axis=-1, keepdims=True), 1e-12)
     else:
-        directions = np.zeros((len(frames), 0, 3))
+        mean = np.zeros((0, 3))
     return {
         "parents": [int(p) for p in parents],
         "root_min": joints[:, roots].min(axis=0).tolist(),
         "root_max": joints[:, roots].max(axis=0).tolist(),
         "link_min": lengths.min(axis=0).tolist() if pairs else [],
         "link_max": lengths.max(axis=0).tolist() if pairs else [],
-        "direction_min": directions.min(axis=0).tolist(),
-        "direction_max": directions.max(axis=0).tolist(),
+        "mean_direction": mean.tolist(),
     }
 
 

@@ -8,6 +8,7 @@ net:
   skeleton_output: false  # 33 free coordinates
 gan:
   lr: 1.0e-4
+  lr_generator: 1.0e-4   # G and D alike
   betas: [0.9, 0.999]
   unroll_steps: 10
   unroll_style: paper

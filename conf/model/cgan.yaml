@@ -4,7 +4,7 @@ noise_dim: 10                    # size of z (paper: 10)
 embed_dim: ${net.embed_dim}
 hidden_size: ${net.hidden_size}
 num_layers: ${net.num_layers}
-lr_generator: ${gan.lr}
+lr_generator: ${gan.lr_generator}
 lr_discriminator: ${gan.lr}
 betas: ${gan.betas}
 unroll_steps: 0

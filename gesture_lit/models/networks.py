@@ -251,10 +251,11 @@ class _MaskedBiLSTM(nn.Module):
 class SkeletonPose(nn.Module):
     """Per-frame features -> poses that keep the skeleton (the generator's `skeleton` output layer).
 
-    A linear layer gives, per frame, values that one rule maps into the training data's ranges,
-    min + (max - min) * sigmoid(output): each root joint's position (a box), each link's length (a rigid bone's
-    range is a point: its length is kept exactly) and each coordinate of each link's direction (a box around
-    the directions seen in training, normalised to unit length: no arm points where no training arm did).
+    A linear layer gives, per frame, each root joint's position and each link's length within the training
+    data's range, min + (max - min) * sigmoid(output) (a rigid bone's range is a point: its length is kept
+    exactly), and each link's direction: the training mean direction plus the layer's output, normalised.
+    (A box on the directions' coordinates was tried: the rest pose, arms hanging straight down, lies on its
+    edge, where the sigmoid saturates, and the generator never reached it.)
     Positions follow by forward kinematics down the links (world-frame offsets), in file units, and are then
     scaled as the data is (`scale_centre`, `scale_half`: the motion scaler).
 
@@ -262,7 +263,7 @@ class SkeletonPose(nn.Module):
         in_dim: features per frame.
         parents: (J,) nearest generated ancestor of each joint, -1 for a root.
         root_min, root_max: (n_roots, 3); link_min, link_max: (n_links,);
-        direction_min, direction_max: (n_links, 3).
+        mean_direction: (n_links, 3).
         scale_centre, scale_half: (3J,) the motion scaler: scaled = (x - centre) / half.
     """
 
@@ -274,8 +275,7 @@ class SkeletonPose(nn.Module):
         root_max: list,
         link_min: list,
         link_max: list,
-        direction_min: list,
-        direction_max: list,
+        mean_direction: list,
         scale_centre: list,
         scale_half: list,
     ):
@@ -291,10 +291,10 @@ class SkeletonPose(nn.Module):
             raise ValueError("networks.py: a skeleton needs at least one root joint (parent -1)")
         as_tensor = functools.partial(torch.as_tensor, dtype=torch.float32)
         shapes = {"root_min": (n_roots, 3), "root_max": (n_roots, 3), "link_min": (n_links,),
-                  "link_max": (n_links,), "direction_min": (n_links, 3), "direction_max": (n_links, 3),
+                  "link_max": (n_links,), "mean_direction": (n_links, 3),
                   "scale_centre": (3 * len(parents),), "scale_half": (3 * len(parents),)}  # fmt: skip
         values = dict(root_min=root_min, root_max=root_max, link_min=link_min, link_max=link_max,
-                      direction_min=direction_min, direction_max=direction_max, scale_centre=scale_centre,
+                      mean_direction=mean_direction, scale_centre=scale_centre,
                       scale_half=scale_half)  # fmt: skip
         for name, value in values.items():
             tensor = as_tensor(value).reshape(-1)
@@ -304,7 +304,7 @@ class SkeletonPose(nn.Module):
                 )
             self.register_buffer(name, tensor.reshape(shapes[name]), persistent=False)
         self.linear = nn.Linear(in_dim, 3 * n_roots + 4 * n_links)
-        with torch.no_grad():  # start near the middle of every range
+        with torch.no_grad():  # start near the mean pose: small outputs around the mean directions
             self.linear.weight.mul_(0.1)
             self.linear.bias.zero_()
 
@@ -320,12 +320,7 @@ class SkeletonPose(nn.Module):
         root = self.root_min + (self.root_max - self.root_min) * torch.sigmoid(
             raw_root.unflatten(-1, (n_roots, 3))
         )
-        direction = F.normalize(
-            self.direction_min
-            + (self.direction_max - self.direction_min)
-            * torch.sigmoid(raw_direction.unflatten(-1, (n_links, 3))),
-            dim=-1,
-        )
+        direction = F.normalize(self.mean_direction + raw_direction.unflatten(-1, (n_links, 3)), dim=-1)
         length = self.link_min + (self.link_max - self.link_min) * torch.sigmoid(raw_length)
         offset = direction * length.unsqueeze(-1)
         where_root = {j: k for k, j in enumerate(self.roots)}

@@ -1,0 +1,23 @@
+"""experiment=paper is exactly the paper's model: every option that is not in the paper is off there."""
+
+from conftest import compose_config
+
+
+def test_paper_preset_turns_every_deviation_off(tmp_path):
+    cfg = compose_config(["experiment=paper"], tmp_path, tmp_path / "cache")
+    assert cfg.net.skeleton_output is False
+    assert cfg.gan.ema_decay is None
+    assert cfg.gan.mode_seeking_weight == 0.0 and cfg.gan.variety_weight == 0.0
+    assert cfg.model.lr_generator == cfg.model.lr_discriminator == 1e-4
+    assert cfg.gan.unroll_steps == 10 and cfg.gan.gradient_clip is None
+    assert cfg.data.chunk_frames is None and cfg.data.motion_scaling == "per_dimension"
+
+
+def test_model_options_reach_the_model_config(tmp_path):
+    cfg = compose_config(
+        ["net.skeleton_output=true", "gan.ema_decay=0.99", "gan.variety_weight=2", "gan.lr_generator=3e-4"],
+        tmp_path,
+        tmp_path / "cache",
+    )
+    assert cfg.model.skeleton_output is True and cfg.model.ema_decay == 0.99
+    assert cfg.model.variety_weight == 2 and cfg.model.lr_generator == 3e-4
