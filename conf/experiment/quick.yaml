@@ -8,18 +8,28 @@ net:
   embed_dim: 64
   hidden_size: 64        # paper: 128 (halves the cost of every LSTM pass)
   num_layers: 2
+  skeleton_output: true  # paper: 33 free coordinates, whose bones stretched by 6 cm on average (README)
 gan:
   lr: 2.0e-4             # paper: 1e-4
+  lr_generator: 1.0e-3   # paper: as D's; G gets one step per 6 of D's: dev KDE -2108 vs -8243 at 200 iterations
   betas: [0.5, 0.9]      # paper: PyTorch's (0.9, 0.999)
   unroll_steps: 5        # paper/official: 10; k = 3 let D win outright, k = 5 kept D(x), D(G(z)) near 0.5-0.6
   unroll_style: paper
   gradient_clip: 1.0     # paper: none; without it gradient norms swung between 0.1 and 30
+  ema_decay: 0.995       # paper: the last iterate; the average is steadier (README, "The quick preset")
+  # paper: 0. Without it G ignored its noise and speech (a still pose, dev KDE -1.5e5); with it G follows
+  # the phrases from 100 iterations on (dev KDE -178 at 100, -64 at 300).
+  variety_weight: 5.0
+  variety_samples: 4
+  mode_seeking_weight: 0.0  # 1.0 kept D alive but made samples 3-6x as spread as the real motion (dev -80 to -105)
 data:
   chunk_frames: 60       # paper: whole sequences; 3 s chunks make an iteration ~4x cheaper
   motion_scaling: shared_range  # paper: per dimension; see gesture_lit/data/datamodule.py MinMaxScaler
 trainer:
-  max_steps: 900         # iterations; paper: 1000
+  # iterations; paper: 1000. With the options above dev KDE peaked at 300-400 iterations (-64 to -72, one
+  # validation seed) and swung to -1839 .. -3102 at 500-700 (run E13 in the README): 400 it is.
+  max_steps: 400
   val_check_interval: 100
 baseline:
-  autoencoder_iterations: 300
+  autoencoder_iterations: 130  # a third of trainer.max_steps, as before (300 of 900); not re-tuned at 400
   max_train_frames: 256   # a 2048-window GRU step took 5.6 s on one core
