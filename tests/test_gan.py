@@ -194,3 +194,20 @@ def test_mode_seeking_makes_samples_for_the_same_speech_differ():
     assert spreads[1.0] > 2 * spreads[0.0]
     with pytest.raises(ValueError, match="mode_seeking_weight"):
         tiny_gan(mode_seeking_weight=-1.0)
+
+
+def test_variety_loss_teaches_the_real_motion_through_the_closest_sample():
+    errors = {}
+    for weight in (0.0, 5.0):
+        torch.manual_seed(0)
+        model = tiny_gan(variety_weight=weight, variety_samples=3, unroll_steps=0, lr_generator=3e-2)
+        fit_iterations(model, 30)
+        batch = random_batch(4)  # the batch it was trained on
+        mask = batch["lengths"].unsqueeze(1) > torch.arange(batch["motion"].shape[1])
+        with torch.no_grad():
+            samples = [model.generate(batch, torch.randn(4, 3)) for _ in range(3)]
+        per_sample = [((s - batch["motion"]).abs().mean(-1) * mask).sum() / mask.sum() for s in samples]
+        errors[weight] = min(per_sample).item()
+    assert errors[5.0] < 0.8 * errors[0.0]
+    with pytest.raises(ValueError, match="variety"):
+        tiny_gan(variety_weight=1.0, variety_samples=0)
