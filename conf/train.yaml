@@ -89,6 +89,9 @@ eval:
   # A run whose samples with different noise differ by less than this fraction of the real data's spread
   # has collapsed (its generator ignores z); its metrics.json says so.
   collapse_fraction: 0.02
+  # Which weights the test evaluation (and a later run reusing the model) uses: last (paper: the generator of
+  # the last iteration) or best (checkpoints/best.ckpt, the best dev KDE so far: model selection on dev).
+  checkpoint: last
   # Also score, with the same protocol and seeds, what brackets a model (metrics.json "references", Table 1's
   # extra rows): the embedded corpus's true sampler (its own generator: the achievable ceiling) and real
   # training motion assigned to the test speech at random (what a KDE gain that ignores speech looks like).

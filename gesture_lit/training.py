@@ -27,7 +27,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.atomic import write_json_atomic
-from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, load_model
+from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, load_model, read_checkpoint
 from gesture_lit.eval.evaluate import (
     evaluate_model,
     ground_truth_kde,
@@ -176,6 +176,7 @@ def training_signature(cfg: DictConfig) -> str:
             node.pop(leaf, None)
     tree.get("data", {}).pop("cache_dir", None)  # where features are cached does not change them
     tree["training_code_version"] = TRAINING_CODE_VERSION
+    tree["evaluated_checkpoint"] = cfg.get("eval", {}).get("checkpoint", "last")  # what the store keeps
     return hashlib.sha256(json.dumps(tree, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
@@ -270,8 +271,11 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path):
             )
             raise
     trainer.save_checkpoint(output_dir / "checkpoints" / "last.ckpt")
+    iterations = model.iteration
+    evaluated = select_checkpoint(model, output_dir, cfg.eval.get("checkpoint", "last"))
     facts = {
-        "iterations": model.iteration,
+        "iterations": iterations,
+        "evaluated_checkpoint": evaluated,
         "fit_seconds": round(time.time() - started, 1),
         "train": final_train_stats(trainer),
         "dev_last": {
@@ -281,6 +285,20 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path):
         "rollbacks": rollbacks,
     }
     return model, trainer, facts
+
+
+def select_checkpoint(model, output_dir: Path, which: str) -> dict:
+    """Load the weights that the run evaluates into `model`: "last" (the paper: the last iteration's) or
+    "best" (the checkpoint with the best dev KDE, `checkpoints/best.ckpt`: model selection on dev). Returns
+    {"file", "iteration"} of the checkpoint used."""
+    if which not in ("last", "best"):
+        raise ValueError(f"eval.checkpoint must be last or best, got {which!r}")
+    path = output_dir / "checkpoints" / "best.ckpt"
+    if which == "last" or not path.is_file():
+        return {"file": "last.ckpt", "iteration": model.iteration}
+    state = read_checkpoint(path)
+    model.load_state_dict(state["state_dict"])
+    return {"file": "best.ckpt", "iteration": int(state["global_step"]) // model.steps_per_iteration}
 
 
 def load_trained(cfg: DictConfig, checkpoint: Path):
@@ -308,7 +326,7 @@ def fit_or_reuse(cfg: DictConfig, datamodule, output_dir: Path):
         model, trainer, facts = fit(cfg, datamodule, output_dir)
         store.mkdir(parents=True, exist_ok=True)
         tmp = store / "model.ckpt.tmp"
-        shutil.copyfile(output_dir / "checkpoints" / "last.ckpt", tmp)
+        shutil.copyfile(output_dir / "checkpoints" / f"{facts['evaluated_checkpoint']['file']}", tmp)
         os.replace(tmp, store / "model.ckpt")
         write_json_atomic(done, facts)
     return model, trainer, {**facts, "checkpoint_source": "trained"}

@@ -171,3 +171,27 @@ def test_frame_strips_draw_any_skeleton_and_never_cost_the_results(tmp_path, cap
     # a motion that cannot be drawn (wrong number of columns): a warning, no exception, no figure
     log_clip({0: [motion[:, :5]]}, [motion[:, :5]], datamodule, None, "model", tmp_path / "other")
     assert "no frame strip" in caplog.text and not (tmp_path / "other").exists()
+
+
+def test_eval_checkpoint_best_evaluates_the_best_dev_checkpoint(tmp_path, shared_cache):
+    from conftest import compose_config
+
+    from gesture_lit.checkpoint import load_model
+    from gesture_lit.eval.evaluate import evaluate_model
+    from gesture_lit.training import build_datamodule, train
+
+    cfg = compose_config(
+        ["experiment=tiny", "eval.checkpoint=best", "trainer.max_steps=6", "reuse_trained=false"],
+        tmp_path,
+        shared_cache,
+    )
+    metrics = train(cfg)
+    assert metrics["evaluated_checkpoint"]["file"] == "best.ckpt"
+    assert metrics["evaluated_checkpoint"]["iteration"] in (2, 4, 6)
+    best = load_model(tmp_path / "checkpoints" / "best.ckpt")
+    again = evaluate_model(best, build_datamodule(cfg), "test", list(cfg.eval.seeds))
+    assert again["kde_mean"] == pytest.approx(metrics["test"]["kde_mean"])
+    with pytest.raises(ValueError, match="eval.checkpoint"):
+        from gesture_lit.training import select_checkpoint
+
+        select_checkpoint(best, tmp_path, "first")

@@ -25,3 +25,5 @@ trainer:
 baseline:
   autoencoder_iterations: 1000
   max_train_frames: null  # every frame of the batch
+eval:
+  checkpoint: last        # the generator of the last iteration

@@ -26,10 +26,13 @@ data:
   chunk_frames: 60       # paper: whole sequences; 3 s chunks make an iteration ~4x cheaper
   motion_scaling: shared_range  # paper: per dimension; see gesture_lit/data/datamodule.py MinMaxScaler
 trainer:
-  # iterations; paper: 1000. With the options above dev KDE peaked at 300-400 iterations (-64 to -72, one
-  # validation seed) and swung to -1839 .. -3102 at 500-700 (run E13 in the README): 400 it is.
-  max_steps: 400
+  # iterations; paper: 1000. With the options above dev KDE peaked at 200-300 iterations (3 seeds: -64, -58,
+  # -47 to -52; one validation seed) and then swung: -253 and -11,670 at 400, -1,839 .. -3,102 at 500-700
+  # (README, "The quick preset").
+  max_steps: 300
   val_check_interval: 100
+eval:
+  checkpoint: best       # paper: last. The best dev KDE of the validations (every 100 iterations)
 baseline:
-  autoencoder_iterations: 130  # a third of trainer.max_steps, as before (300 of 900); not re-tuned at 400
+  autoencoder_iterations: 100  # a third of trainer.max_steps, as before (300 of 900); not re-tuned here
   max_train_frames: 256   # a 2048-window GRU step took 5.6 s on one core
