@@ -7,7 +7,7 @@
 
 To replace it with another run's model (a maintainer's step, then commit both files):
 
-    python -m gesture_lit.pretrained <run folder> [--which last|best]
+    python -m gesture_lit.pretrained <run folder> [--which last|best]   (default: the evaluated checkpoint)
 """
 
 from __future__ import annotations
@@ -26,11 +26,12 @@ FACT_KEYS = ("row", "model", "seed", "iterations", "fit_seconds", "test", "groun
 
 def ship(
     run_folder: str | Path,
-    which: str = "last",
+    which: str | None = None,
     checkpoint: Path = SHIPPED_CHECKPOINT,
     facts_path: Path = SHIPPED_FACTS,
 ) -> tuple[Path, Path]:
-    """Write the run's checkpoint and facts as the shipped model (or to the paths given); returns them."""
+    """Write the run's checkpoint and facts as the shipped model (or to the paths given); returns them.
+    `which`: last or best; default the checkpoint the run's test metrics were computed with."""
     import yaml
 
     from gesture_lit.atomic import write_json_atomic
@@ -43,6 +44,8 @@ def ship(
             f"{run_folder}: the run is marked {metrics.get('status')!r}, not ok; not shipping it"
         )
     overrides = yaml.safe_load((run_folder / ".hydra" / "overrides.yaml").read_text()) or []
+    if which is None:
+        which = (metrics.get("evaluated_checkpoint") or {}).get("file", "last.ckpt").removesuffix(".ckpt")
     write_generation_checkpoint(run_folder / "checkpoints" / f"{which}.ckpt", checkpoint)
     facts = {
         "command": " ".join(["python train.py", *overrides]),
@@ -58,7 +61,9 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m gesture_lit.pretrained", description=__doc__.split("\n")[0]
     )
     parser.add_argument("run_folder", type=Path, help="a finished run folder (metrics.json, checkpoints/)")
-    parser.add_argument("--which", choices=("last", "best"), default="last", help="which checkpoint to ship")
+    parser.add_argument(
+        "--which", choices=("last", "best"), default=None, help="default: the one the run's metrics came from"
+    )
     args = parser.parse_args(argv)
     try:
         paths = ship(args.run_folder, args.which)

@@ -1,0 +1,7 @@
+"""python -m gesture_lit.pretrained <run folder>: see the package docstring."""
+
+import sys
+
+from gesture_lit.pretrained import main
+
+sys.exit(main())
