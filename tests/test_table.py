@@ -377,5 +377,7 @@ def test_a_metrics_file_that_is_not_an_object_marks_its_job_missing(tmp_path, co
     folder = write_job(tmp_path, 1, ["model=baseline"])
     (folder / "metrics.json").write_text(content)
     rows = row_by_name(table_rows(collect_jobs(tmp_path)))
-    assert rows["Baseline"]["status"].startswith("missing") and "not a JSON object" in rows["Baseline"]["status"]
+    assert (
+        rows["Baseline"]["status"].startswith("missing") and "not a JSON object" in rows["Baseline"]["status"]
+    )
     assert rows["CGAN*"]["kde_mean"] == -100.0
