@@ -393,12 +393,11 @@ class GestureDataModule(L.LightningDataModule):
     def test_dataloader(self) -> DataLoader:
         return self._eval_loader("test")
 
-    # -- checkpoint state: the scalers and the skeleton travel with the model ----------------------------------------------
+    # -- checkpoint state: the scalers and the skeleton travel with the model ----------------------------
     def state_dict(self) -> dict:
         return {
             "scalers": {key: scaler.state_dict() for key, scaler in self.scalers.items()},
             "skeleton": self.skeleton,
-            "joints": list(self.settings.joints),
         }
 
     def load_state_dict(self, state_dict: dict) -> None:

@@ -401,6 +401,23 @@ def sample_motion(plan: dict, seed: int, fps: float | None = None) -> tuple[Bvh,
 # Mode classification
 
 
+def wrist_heights(positions: np.ndarray, joint_names=UPPER_BODY_JOINTS) -> np.ndarray:
+    """(T, J, 3) or (T, 3 J) positions -> (T, 2) wrist heights above their shoulders, Hand.y - Arm.y (left,
+    right): the quantity of the mode rule (module docstring)."""
+    joint_names = list(joint_names)
+    missing = [n for n in ("LeftArm", "LeftHand", "RightArm", "RightHand") if n not in joint_names]
+    if missing:
+        raise ValueError(f"the wrist-height rule needs the joints {missing}; got {joint_names}")
+    joints = np.asarray(positions, dtype=np.float64).reshape(len(positions), len(joint_names), 3)
+    return np.stack(
+        [
+            joints[:, joint_names.index(f"{side}Hand"), 1] - joints[:, joint_names.index(f"{side}Arm"), 1]
+            for side in ("Left", "Right")
+        ],
+        axis=1,
+    )
+
+
 def classify_phrase_modes(
     positions: np.ndarray,
     phrases: list[tuple[float, float]],
@@ -423,14 +440,7 @@ def classify_phrase_modes(
             f"positions have shape {positions.shape}, expected (T, {len(joint_names)}, 3) or "
             f"(T, {3 * len(joint_names)}) for {len(joint_names)} joints with T > 0"
         )
-    missing = [n for n in ("LeftArm", "LeftHand", "RightArm", "RightHand") if n not in joint_names]
-    if missing:
-        raise ValueError(f"classify_phrase_modes needs the joints {missing}; got {joint_names}")
-    height = {
-        side: positions[:, joint_names.index(f"{side}Hand"), 1]
-        - positions[:, joint_names.index(f"{side}Arm"), 1]
-        for side in ("Left", "Right")
-    }
+    height = dict(zip(("Left", "Right"), wrist_heights(positions, joint_names).T))
     n_frames = len(positions)
     modes = []
     for start, end in phrases:

@@ -22,30 +22,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from gesture_lit.data.synthetic import ACTIVE_WRIST_HEIGHT, UPPER_BODY_JOINTS, phrase_intervals
+from gesture_lit.data.synthetic import ACTIVE_WRIST_HEIGHT, UPPER_BODY_JOINTS, phrase_intervals, wrist_heights
 
 BEAT_WINDOW_S = 0.4  # seconds either side of an accent searched for its stroke; also the error if none
 
 
-def _wrist_heights(poses: np.ndarray, joint_names: Sequence[str]) -> np.ndarray:
-    """(T, 3 J) poses -> (T, 2) wrist heights above the shoulders (left, right)."""
-    names = list(joint_names)
-    missing = [n for n in ("LeftArm", "LeftHand", "RightArm", "RightHand") if n not in names]
-    if missing:
-        raise ValueError(f"speech timing needs the joints {missing}; got {names}")
-    joints = np.asarray(poses, dtype=np.float64).reshape(len(poses), len(names), 3)
-    return np.stack(
-        [
-            joints[:, names.index(f"{s}Hand"), 1] - joints[:, names.index(f"{s}Arm"), 1]
-            for s in ("Left", "Right")
-        ],
-        axis=1,
-    )
-
-
 def phrase_agreement(poses: np.ndarray, plan: dict, fps: float, joint_names: Sequence[str]) -> float:
     """Fraction of frames where "a hand is active" equals "inside a phrase" (see the module docstring)."""
-    heights = _wrist_heights(poses, joint_names)
+    heights = wrist_heights(poses, joint_names)
     t = np.arange(len(heights)) / fps
     inside = np.zeros(len(t), dtype=bool)
     for start, end in phrase_intervals(plan):
@@ -56,7 +40,7 @@ def phrase_agreement(poses: np.ndarray, plan: dict, fps: float, joint_names: Seq
 
 def beat_errors(poses: np.ndarray, plan: dict, fps: float, joint_names: Sequence[str]) -> list[float]:
     """Per accented syllable inside a phrase: seconds to the nearest wrist-height peak (capped)."""
-    heights = _wrist_heights(poses, joint_names)
+    heights = wrist_heights(poses, joint_names)
     n = len(heights)
     errors = []
     for phrase in plan["phrases"]:

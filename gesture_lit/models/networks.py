@@ -14,10 +14,13 @@ Pure torch modules; training logic (losses, unrolling) lives elsewhere.
 """
 
 import functools
+import math
 
 import torch
 import torch.nn.functional as F
 from torch import nn
+
+from gesture_lit.skeleton import topological_order
 
 LEAKY_SLOPE = 0.01
 
@@ -280,29 +283,32 @@ class SkeletonPose(nn.Module):
         scale_half: list,
     ):
         super().__init__()
-        from gesture_lit.skeleton import topological_order
-
         self.parents = [int(p) for p in parents]
         self.roots = [j for j, p in enumerate(self.parents) if p < 0]
         self.link_children = [j for j, p in enumerate(self.parents) if p >= 0]
-        self.order = topological_order(self.parents)
-        n_roots, n_links = len(self.roots), len(self.link_children)
+        n_roots, n_links, n_values = len(self.roots), len(self.link_children), 3 * len(self.parents)
         if not n_roots:
             raise ValueError("networks.py: a skeleton needs at least one root joint (parent -1)")
-        as_tensor = functools.partial(torch.as_tensor, dtype=torch.float32)
-        shapes = {"root_min": (n_roots, 3), "root_max": (n_roots, 3), "link_min": (n_links,),
-                  "link_max": (n_links,), "mean_direction": (n_links, 3),
-                  "scale_centre": (3 * len(parents),), "scale_half": (3 * len(parents),)}  # fmt: skip
-        values = dict(root_min=root_min, root_max=root_max, link_min=link_min, link_max=link_max,
-                      mean_direction=mean_direction, scale_centre=scale_centre,
-                      scale_half=scale_half)  # fmt: skip
-        for name, value in values.items():
-            tensor = as_tensor(value).reshape(-1)
-            if tensor.numel() != int(torch.tensor(shapes[name]).prod()):
+        # Forward kinematics in an order where parents come first: (joint, is a root, its root or link index).
+        where = {j: (True, k) for k, j in enumerate(self.roots)} | {
+            j: (False, k) for k, j in enumerate(self.link_children)
+        }
+        self.steps = [(j, *where[j]) for j in topological_order(self.parents)]
+        for name, value, shape in (
+            ("root_min", root_min, (n_roots, 3)),
+            ("root_max", root_max, (n_roots, 3)),
+            ("link_min", link_min, (n_links,)),
+            ("link_max", link_max, (n_links,)),
+            ("mean_direction", mean_direction, (n_links, 3)),
+            ("scale_centre", scale_centre, (n_values,)),
+            ("scale_half", scale_half, (n_values,)),
+        ):
+            tensor = torch.as_tensor(value, dtype=torch.float32).reshape(-1)
+            if tensor.numel() != math.prod(shape):
                 raise ValueError(
-                    f"networks.py: skeleton {name} must have shape {shapes[name]}, got {len(tensor)} values"
+                    f"networks.py: skeleton {name} must have shape {shape}, got {len(tensor)} values"
                 )
-            self.register_buffer(name, tensor.reshape(shapes[name]), persistent=False)
+            self.register_buffer(name, tensor.reshape(shape), persistent=False)
         self.linear = nn.Linear(in_dim, 3 * n_roots + 4 * n_links)
         with torch.no_grad():  # start near the mean pose: small outputs around the mean directions
             self.linear.weight.mul_(0.1)
@@ -323,14 +329,9 @@ class SkeletonPose(nn.Module):
         direction = F.normalize(self.mean_direction + raw_direction.unflatten(-1, (n_links, 3)), dim=-1)
         length = self.link_min + (self.link_max - self.link_min) * torch.sigmoid(raw_length)
         offset = direction * length.unsqueeze(-1)
-        where_root = {j: k for k, j in enumerate(self.roots)}
-        where_link = {j: k for k, j in enumerate(self.link_children)}
         positions: list[torch.Tensor | None] = [None] * len(self.parents)
-        for j in self.order:
-            if j in where_root:
-                positions[j] = root[..., where_root[j], :]
-            else:
-                positions[j] = positions[self.parents[j]] + offset[..., where_link[j], :]
+        for j, is_root, k in self.steps:
+            positions[j] = root[..., k, :] if is_root else positions[self.parents[j]] + offset[..., k, :]
         pose = torch.stack(positions, dim=-2).flatten(-2)
         return (pose - self.scale_centre) / self.scale_half
 
