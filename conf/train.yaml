@@ -1,13 +1,16 @@
 # Entry config of train.py. Compose with groups, e.g.
-#   python train.py model=cgan seed=3
-#   python train.py -m noise.F=20,30,40,50,60
+#   python train.py                                  # the proposed model (Proposed (F=40)**)
+#   python train.py model=unrolled_cgan seed=3       # cgan | unrolled_cgan | proposed | baseline
+#   python train.py -m noise.F=20,30,40,50,60        # the Proposed rows, one trained model
 #   python train.py data=takeuchi data.corpus.root=/data/takeuchi experiment=paper
 defaults:
   - _self_
   - paths: default
   - hydra: default
   - data: synthetic
-  - model: unrolled_cgan
+  # The proposed model: the unrolled CGAN generating with variating noise (Algorithm 2). On dev it beat the
+  # same generator's one-z-per-utterance samples in 2 of 3 seeds (3-seed mean -72 vs -112; README).
+  - model: proposed
   - noise: repeat
   - trainer: cpu
   - logger: tensorboard
@@ -58,6 +61,10 @@ gan:
   # closest of variety_samples samples for the same speech to the real motion. 0 (paper): G learns only from D.
   variety_weight: 0.0
   variety_samples: 4
+  # D standardises each pose dimension (mean 0, std 1 over the training poses) before scoring. false (paper):
+  # D sees the poses as G makes them, where under a shared scale (data.motion_scaling) the head's and spine's
+  # sway is ~1 % of the wrists' range and D cannot tell a still head from a swaying one.
+  discriminator_standardize: false
 
 # Deterministic baseline schedule (experiment presets set it).
 baseline:

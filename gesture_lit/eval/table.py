@@ -54,7 +54,7 @@ NO_JOB = "no job folder scores this row"
 # Rows by model config name; `model=proposed` (and `unrolled_cgan` generating with variating noise, which is
 # the same model) gets "Proposed (F=<noise.F>)**".
 MODEL_ROWS = {"baseline": "Baseline", "cgan": "CGAN*", "unrolled_cgan": "Unrolled-CGAN*"}
-DEFAULT_MODEL = "unrolled_cgan"  # conf/train.yaml's default, for a job whose overrides do not name a model
+DEFAULT_MODEL = "proposed"  # conf/train.yaml's default, for a job whose overrides do not name a model
 DEFAULT_F = "40"  # conf/noise/*.yaml's default chunk length
 
 # Optional extra measures of a scored split (metrics["test"], or a reference): column name -> path of keys.
@@ -124,7 +124,7 @@ def row_from_overrides(overrides: list[str]) -> str:
     model=baseline|cgan|unrolled_cgan -> "Baseline" | "CGAN*" | "Unrolled-CGAN*"; model=proposed ->
     "Proposed (F=<noise.F>)**" (noise.F defaults to 40), as is unrolled_cgan with noise=variating (the same
     model); cgan with noise=variating -> "CGAN (F=<noise.F>)**"; no model override -> train.yaml's default
-    (unrolled_cgan); an unknown model -> its override string.
+    (proposed); an unknown model -> its override string.
     """
     values = {}
     for override in overrides:
