@@ -1,0 +1,116 @@
+"""Learning curves: dev KDE and bone-length error against training iteration, read from runs' TensorBoard logs.
+
+    python -m gesture_lit.eval.curves <run folder> [<run folder> ...] --out docs/results/learning_curves.png
+
+Each run folder is one `python train.py` run (its `tb/` holds the event files that `GestureModule`'s validation
+writes: `val/kde`, `val/bone_error_mean`, ...). A run is labelled by its metrics.json `row` (the Table 1 row
+name), else by its folder name. Lightning logs a validation after iteration i at step i - 1 (it counts the
+batches that stepped before it), so the curves put it at i.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+# Panels of the figure: TensorBoard tag -> (axis label, y scale). The KDE spans -1e5 .. -30 over a run, so its
+# axis is symmetric-log (linear within 100 nats of 0).
+PANELS = {
+    "val/kde": ("dev KDE log-likelihood (nats per frame)", "symlog"),
+    "val/bone_error_mean": ("dev bone-length error, mean (cm)", "log"),
+}
+
+
+def read_scalars(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Every scalar tag of a run's TensorBoard logs: tag -> (iterations (N,) int, values (N,) float).
+
+    Event files of one run (a resumed run writes several) are merged; a later value at the same step wins.
+    Raises FileNotFoundError when the folder holds no event file.
+    """
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    files = sorted(Path(run_dir).glob("tb/**/events.out.tfevents.*"), key=lambda p: p.stat().st_mtime)
+    if not files:
+        raise FileNotFoundError(f"no TensorBoard event file under {Path(run_dir) / 'tb'}")
+    merged: dict[str, dict[int, float]] = {}
+    for path in files:
+        events = EventAccumulator(str(path), size_guidance={"scalars": 0})
+        events.Reload()
+        for tag in events.Tags()["scalars"]:
+            merged.setdefault(tag, {}).update({e.step + 1: e.value for e in events.Scalars(tag)})
+    return {
+        tag: (np.array(sorted(points), dtype=int), np.array([points[s] for s in sorted(points)], dtype=float))
+        for tag, points in merged.items()
+    }
+
+
+def run_label(run_dir: Path) -> str:
+    """The Table 1 row a run scored (metrics.json "row"), else its folder name."""
+    try:
+        return str(json.loads((Path(run_dir) / "metrics.json").read_text())["row"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return Path(run_dir).name
+
+
+def learning_curve_figure(curves: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]):
+    """A matplotlib figure with one panel per entry of PANELS; curves: label -> read_scalars(...) of a run.
+
+    A run lacking a panel's tag (the baseline logs no noise spread, say) is left out of that panel only.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(1, len(PANELS), figsize=(6 * len(PANELS), 4), squeeze=False)
+    for axis, (tag, (ylabel, scale)) in zip(axes[0], PANELS.items()):
+        for label, scalars in curves.items():
+            if tag in scalars:
+                iterations, values = scalars[tag]
+                axis.plot(iterations, values, marker="o", markersize=3, label=label)
+        axis.set_yscale(scale, **({"linthresh": 100.0} if scale == "symlog" else {}))
+        axis.set_xlabel("training iteration (Algorithm 1)")
+        axis.set_ylabel(ylabel)
+        axis.grid(True, alpha=0.3)
+        axis.legend(fontsize=8)
+    figure.tight_layout()
+    return figure
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Read, plot, write. 0 when the figure was written, 2 when a run folder has no logs."""
+    parser = argparse.ArgumentParser(
+        prog="python -m gesture_lit.eval.curves",
+        description="Plot dev KDE and bone-length error against iteration for train.py run folders.",
+    )
+    parser.add_argument("run_dirs", nargs="+", type=Path, help="run folders of python train.py")
+    parser.add_argument("--out", type=Path, default=Path("learning_curves.png"), help="PNG to write")
+    args = parser.parse_args(argv)
+    curves = {}
+    try:
+        for run in args.run_dirs:
+            label = run_label(run)
+            curves[f"{label} ({run.name})" if label in curves else label] = read_scalars(run)
+    except FileNotFoundError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    figure = learning_curve_figure(curves)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(args.out, dpi=110)
+    for label, scalars in curves.items():
+        kde = scalars.get("val/kde")
+        if kde is not None and len(kde[1]):
+            best = int(np.argmax(kde[1]))
+            print(
+                f"{label}: best dev KDE {kde[1][best]:.1f} at iteration {kde[0][best]}, last {kde[1][-1]:.1f}"
+            )
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
