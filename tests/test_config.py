@@ -8,6 +8,7 @@ def test_paper_preset_turns_every_deviation_off(tmp_path):
     assert cfg.net.skeleton_output is False
     assert cfg.gan.ema_decay is None
     assert cfg.gan.mode_seeking_weight == 0.0 and cfg.gan.variety_weight == 0.0
+    assert cfg.model.discriminator_standardize is False
     assert cfg.model.lr_generator == cfg.model.lr_discriminator == 1e-4
     assert cfg.gan.unroll_steps == 10 and cfg.gan.gradient_clip is None
     assert cfg.data.chunk_frames is None and cfg.data.motion_scaling == "per_dimension"

@@ -211,3 +211,29 @@ def test_variety_loss_teaches_the_real_motion_through_the_closest_sample():
     assert errors[5.0] < 0.8 * errors[0.0]
     with pytest.raises(ValueError, match="variety"):
         tiny_gan(variety_weight=1.0, variety_samples=0)
+
+
+def test_a_standardising_discriminator_scores_the_standardised_poses():
+    torch.manual_seed(0)
+    mean, std = torch.linspace(-0.5, 0.5, 9), torch.linspace(0.01, 0.4, 9)
+    model = tiny_gan(
+        discriminator_standardize=True, pose_statistics={"mean": mean.tolist(), "std": std.tolist()}
+    )
+    plain = tiny_gan(unroll_steps=0)
+    plain.discriminator.load_state_dict(
+        {k: v for k, v in model.discriminator.state_dict().items() if k not in ("pose_mean", "pose_std")}
+    )
+    batch = random_batch(3)
+    with torch.no_grad():
+        scored = model.discriminator(batch["motion"], batch["speech"], batch["lengths"])
+        by_hand = plain.discriminator((batch["motion"] - mean) / std, batch["speech"], batch["lengths"])
+        unstandardised = plain.discriminator(batch["motion"], batch["speech"], batch["lengths"])
+    assert torch.allclose(scored, by_hand, atol=1e-6)
+    assert not torch.allclose(scored, unstandardised, atol=1e-3)
+    # The statistics are buffers: they travel with the checkpoint, and no optimizer steps them.
+    assert {"discriminator.pose_mean", "discriminator.pose_std"} <= set(model.state_dict())
+    assert all(p is not model.discriminator.pose_std for p in model.discriminator.parameters())
+    with pytest.raises(ValueError, match="pose statistics"):
+        tiny_gan(discriminator_standardize=True)
+    with pytest.raises(ValueError, match="9 values"):
+        tiny_gan(discriminator_standardize=True, pose_statistics={"mean": [0.0] * 8, "std": [1.0] * 8})

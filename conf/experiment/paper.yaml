@@ -16,6 +16,7 @@ gan:
   ema_decay: null         # the last iterate's weights
   mode_seeking_weight: 0.0
   variety_weight: 0.0
+  discriminator_standardize: false  # D sees the poses as G makes them
 data:
   batch_size: 32
   chunk_frames: null      # whole sequences

@@ -21,6 +21,9 @@ gan:
   # the phrases from 100 iterations on (dev KDE -178 at 100, -64 at 300).
   variety_weight: 5.0
   variety_samples: 4
+  # paper: false. D sees each pose dimension standardised, so the head's and spine's sway (~1 % of the wrists'
+  # range under the shared scale) is visible to it: dev KDE -61.9 vs -72.0 over 3 seeds (worst seed -66 vs -84).
+  discriminator_standardize: true
   mode_seeking_weight: 0.0  # 1.0 kept D alive but made samples 3-6x as spread as the real motion (dev -80 to -105)
 data:
   chunk_frames: 60       # paper: whole sequences; 3 s chunks make an iteration ~4x cheaper

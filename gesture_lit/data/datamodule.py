@@ -357,6 +357,14 @@ class GestureDataModule(L.LightningDataModule):
         centre, half = self.scalers["motion"].centre_and_half()
         return {**stats, "scale_centre": centre.tolist(), "scale_half": half.tolist()}
 
+    def pose_statistics(self) -> dict:
+        """Per-dimension mean and standard deviation of the training poses in scaled units (what the models
+        see): {"mean": [pose_dim], "std": [pose_dim]}, plain lists."""
+        frames = self.scalers["motion"].transform(
+            np.concatenate([item["motion"] for item in self.features["train"]])
+        )
+        return {"mean": frames.mean(axis=0).tolist(), "std": frames.std(axis=0).tolist()}
+
     # -- loaders ----------------------------------------------------------------------------------------
     def train_dataloader(self) -> DataLoader:
         # Under data-parallel training every process draws its own random batches (the trainer sets

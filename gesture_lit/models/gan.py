@@ -68,6 +68,8 @@ class GanModule(GestureModule):
         mode_seeking_weight: weight of the mode-seeking term in G's loss (0 in the paper).
         variety_weight, variety_samples: weight of the variety term in G's loss (0 in the paper) and how many
             samples per speech it takes the closest of.
+        discriminator_standardize: D standardises each pose dimension (training mean and std) before scoring;
+            needs `pose_statistics` (`GestureDataModule.pose_statistics`, set by the training script).
         figure_every, validation_seed: see `GestureModule`.
     """
 
@@ -95,6 +97,8 @@ class GanModule(GestureModule):
         mode_seeking_weight: float = 0.0,
         variety_weight: float = 0.0,
         variety_samples: int = 4,
+        discriminator_standardize: bool = False,
+        pose_statistics: dict | None = None,
         figure_every: int = 1,
         validation_seed: int = 1234,
     ):
@@ -110,6 +114,10 @@ class GanModule(GestureModule):
         if not variety_weight >= 0.0 or variety_samples < 1:
             raise ValueError(
                 f"model.variety_weight must be >= 0 and variety_samples >= 1, got {variety_weight}, {variety_samples}"
+            )
+        if discriminator_standardize and pose_statistics is None:
+            raise ValueError(
+                "model.discriminator_standardize needs the data's pose statistics (pose_statistics=...)"
             )
         if ema_decay is not None and not 0.0 < ema_decay < 1.0:
             raise ValueError(f"model.ema_decay must be null or in (0, 1), got {ema_decay}")
@@ -130,7 +138,14 @@ class GanModule(GestureModule):
         if ema_decay:
             self.generator_ema = copy.deepcopy(self.generator).requires_grad_(False)
             self.register_buffer("ema_updates", torch.zeros((), dtype=torch.long))
-        self.discriminator = Discriminator(pose_dim, speech_dim, embed_dim, hidden_size, num_layers)
+        self.discriminator = Discriminator(
+            pose_dim,
+            speech_dim,
+            embed_dim,
+            hidden_size,
+            num_layers,
+            pose_statistics=pose_statistics if discriminator_standardize else None,
+        )
         self.steps_per_iteration = unroll_steps + 2
         self.batches_per_iteration = unroll_steps + 1 if unroll_style == "paper" else 1
 

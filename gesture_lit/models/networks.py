@@ -420,10 +420,23 @@ class Discriminator(nn.Module):
         hidden_size: int = 128,
         num_layers: int = 2,
         dropout: float = 0.0,
+        pose_statistics: dict | None = None,
     ):
         super().__init__()
         self.pose_dim = pose_dim
         self.speech_dim = speech_dim
+        # Standardise each pose dimension before scoring (mean 0, std 1 over the training poses), so a joint that
+        # moves little (the head's sway under a shared scale) is as visible to D as the wrists.
+        self.standardize = pose_statistics is not None
+        if self.standardize:
+            mean = torch.as_tensor(pose_statistics["mean"], dtype=torch.float32)
+            std = torch.as_tensor(pose_statistics["std"], dtype=torch.float32)
+            if mean.shape != (pose_dim,) or std.shape != (pose_dim,):
+                raise ValueError(
+                    f"networks.py: pose_statistics need {pose_dim} values each, got {tuple(mean.shape)}, {tuple(std.shape)}"
+                )
+            self.register_buffer("pose_mean", mean)
+            self.register_buffer("pose_std", std.clamp(min=1e-6))
         self.pose_embed = nn.Linear(pose_dim, embed_dim)
         self.speech_embed = nn.Linear(speech_dim, embed_dim)
         self.bilstm = _MaskedBiLSTM(2 * embed_dim, hidden_size, num_layers, dropout)
@@ -448,6 +461,8 @@ class Discriminator(nn.Module):
         batch_size, max_len, _ = pose.shape
         lengths_cpu = check_lengths(lengths, batch_size, max_len)
 
+        if self.standardize:
+            pose = (pose - self.pose_mean) / self.pose_std
         p = F.leaky_relu(self.pose_embed(pose), LEAKY_SLOPE)
         s = F.leaky_relu(self.speech_embed(speech), LEAKY_SLOPE)
         h = self.bilstm(torch.cat([p, s], dim=-1), lengths_cpu)
