@@ -17,9 +17,12 @@ discriminator, no optimizer states): the shipped model (`gesture_lit/pretrained/
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import torch
+from lightning.pytorch.plugins.io import TorchCheckpointIO
 
+from gesture_lit.atomic import atomic_open
 from gesture_lit.models.baseline import BaselineModule
 from gesture_lit.models.gan import GanModule
 
@@ -36,6 +39,20 @@ EVALUATION_MODEL_KEYS = ("eval_noise", "chunk_frames", "p_repeat")
 # A checkpoint written by `write_generation_checkpoint` lacks the weights under these prefixes (the critic's).
 GENERATION_ONLY = "gesture_lit_generation_only"
 TRAINING_ONLY_PREFIXES = ("discriminator.",)
+
+
+class AtomicCheckpointIO(TorchCheckpointIO):
+    """Lightning's checkpoint writer, made atomic on any filesystem: every checkpoint the Trainer saves
+    (last.ckpt, best.ckpt, `trainer.save_checkpoint`) goes to a temporary file in the checkpoint's own folder,
+    is fsynced and then renamed over the final name (Lightning's own save moves a temporary file, which is a
+    copy across filesystems and can leave a truncated file under the final name when the disk fills).
+    The Trainer gets it from the trainer config's `plugins`."""
+
+    def save_checkpoint(self, checkpoint: dict[str, Any], path, storage_options: Any | None = None) -> None:
+        if storage_options is not None:
+            raise TypeError(f"{type(self).__name__} takes no storage_options")
+        with atomic_open(path, "wb") as handle:
+            torch.save(checkpoint, handle)
 
 
 class CheckpointError(ValueError):
@@ -96,8 +113,6 @@ def load_model(path: str | Path, target: str | None = None, **evaluation_setting
 def write_generation_checkpoint(source: str | Path, target: str | Path) -> Path:
     """Copy of the checkpoint `source` with only what generation needs: the generator's weights (and their
     moving average), hyper-parameters, config, scalers and skeleton; written atomically to `target`."""
-    from gesture_lit.atomic import atomic_open
-
     state = read_checkpoint(source)
     load_model(source)  # it must load as it is
     kept = {k: v for k, v in state["state_dict"].items() if not k.startswith(TRAINING_ONLY_PREFIXES)}

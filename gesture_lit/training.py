@@ -15,7 +15,6 @@ import json
 import logging
 import math
 import os
-import shutil
 import time
 import traceback
 from pathlib import Path
@@ -26,7 +25,7 @@ import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from gesture_lit.atomic import write_json_atomic
+from gesture_lit.atomic import copy_file_atomic, write_json_atomic
 from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, load_model, read_checkpoint
 from gesture_lit.eval.evaluate import (
     evaluate_model,
@@ -153,6 +152,7 @@ EVALUATION_ONLY_KEYS = (
     "model.figure_every",
     "trainer.enable_progress_bar",
     "trainer.enable_model_summary",
+    "trainer.plugins",
     "data.progress",
     "data.num_workers",
     "data.eval_batch_size",
@@ -325,9 +325,9 @@ def fit_or_reuse(cfg: DictConfig, datamodule, output_dir: Path):
             return model, None, {**facts, "checkpoint_source": f"reused {store}"}
         model, trainer, facts = fit(cfg, datamodule, output_dir)
         store.mkdir(parents=True, exist_ok=True)
-        tmp = store / "model.ckpt.tmp"
-        shutil.copyfile(output_dir / "checkpoints" / f"{facts['evaluated_checkpoint']['file']}", tmp)
-        os.replace(tmp, store / "model.ckpt")
+        copy_file_atomic(
+            output_dir / "checkpoints" / facts["evaluated_checkpoint"]["file"], store / "model.ckpt"
+        )
         write_json_atomic(done, facts)
     return model, trainer, {**facts, "checkpoint_source": "trained"}
 

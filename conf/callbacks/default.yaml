@@ -1,5 +1,7 @@
 # Checkpoints are written at the end of each epoch, which is one dev evaluation (trainer.val_check_interval
-# iterations) long; Lightning writes them through a temporary file, so a kill never leaves a truncated one.
+# iterations) long; the trainer's checkpoint plugin (gesture_lit.checkpoint.AtomicCheckpointIO, conf/trainer)
+# writes each to a temporary file in this folder and renames it, so a kill or a full disk never leaves a
+# truncated one.
 last_checkpoint:
   _target_: lightning.pytorch.callbacks.ModelCheckpoint
   dirpath: ${paths.output_dir}/checkpoints

@@ -13,3 +13,6 @@ log_every_n_steps: 1         # iterations between scalar logs
 enable_progress_bar: true
 enable_model_summary: false
 deterministic: false
+# Every checkpoint is written to a temporary file in its own folder, fsynced, then renamed (never truncated).
+plugins:
+  - _target_: gesture_lit.checkpoint.AtomicCheckpointIO
