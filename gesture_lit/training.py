@@ -26,7 +26,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.atomic import copy_file_atomic, write_json_atomic
-from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, load_model, read_checkpoint
+from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, CheckpointError, load_model, read_checkpoint
 from gesture_lit.eval.evaluate import (
     evaluate_model,
     ground_truth_kde,
@@ -219,6 +219,7 @@ def resume_checkpoint(cfg: DictConfig) -> str | None:
         return None
     if not path.is_file():
         raise FileNotFoundError(f"resume: no checkpoint at {path}")
+    read_checkpoint(path)  # a truncated or foreign file: CheckpointError naming it, before anything runs
     return str(path)
 
 
@@ -307,6 +308,18 @@ def load_trained(cfg: DictConfig, checkpoint: Path):
     return load_model(checkpoint, target=cfg.model._target_, **settings)
 
 
+def set_aside(store: Path) -> Path | None:
+    """Move a store entry that does not load out of the way: model.ckpt becomes model.ckpt.corrupt-<time>
+    (kept for inspection) and done.json goes, so the entry is trained again. Returns the new name (None
+    where there was no model.ckpt)."""
+    aside = store / f"model.ckpt.corrupt-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
+    moved = (store / "model.ckpt").exists()
+    if moved:
+        os.replace(store / "model.ckpt", aside)
+    (store / "done.json").unlink(missing_ok=True)
+    return aside if moved else None
+
+
 def fit_or_reuse(cfg: DictConfig, datamodule, output_dir: Path):
     """Train, or load the model an earlier run trained with the same signature (`reuse_trained`).
 
@@ -319,10 +332,16 @@ def fit_or_reuse(cfg: DictConfig, datamodule, output_dir: Path):
     with file_lock(store.with_suffix(".lock")):
         done = store / "done.json"
         if done.is_file():
-            facts = json.loads(done.read_text())
-            model = load_trained(cfg, store / "model.ckpt")
-            log.info("reusing the model trained in %s (same training settings)", facts["trained_in"])
-            return model, None, {**facts, "checkpoint_source": f"reused {store}"}
+            try:
+                facts = json.loads(done.read_text())
+                model = load_trained(cfg, store / "model.ckpt")
+            except (CheckpointError, ValueError, OSError) as error:
+                aside = set_aside(store)
+                where = f"moved aside to {aside.name}" if aside else "entry cleared"
+                log.warning("trained-model store: %s; %s, training again", error, where)
+            else:
+                log.info("reusing the model trained in %s (same training settings)", facts["trained_in"])
+                return model, None, {**facts, "checkpoint_source": f"reused {store}"}
         model, trainer, facts = fit(cfg, datamodule, output_dir)
         store.mkdir(parents=True, exist_ok=True)
         copy_file_atomic(

@@ -130,3 +130,50 @@ def test_rollback_continues_from_the_last_good_checkpoint_with_lower_learning_ra
     for optimizer_state in state["optimizer_states"]:
         for group in optimizer_state["param_groups"]:
             assert group["lr"] == pytest.approx(0.5 * group["unscaled_lr"])
+
+
+def test_a_store_entry_that_does_not_load_is_set_aside_and_trained_again(
+    tmp_path, shared_cache, monkeypatch, caplog
+):
+    from gesture_lit import training
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    cfg = compose_config(["experiment=tiny"], tmp_path / "run", shared_cache)
+    store = tmp_path / "run" / "log" / "trained" / training.training_signature(cfg)
+    store.mkdir(parents=True)
+    (store / "done.json").write_text(json.dumps({"trained_in": "elsewhere"}))
+    truncated = SHIPPED_CHECKPOINT.read_bytes()[:49152]
+    (store / "model.ckpt").write_bytes(truncated)
+    trained = []
+
+    def fake_fit(cfg, datamodule, output_dir):  # stands in for training: writes the run's last.ckpt
+        trained.append(output_dir)
+        (output_dir / "checkpoints").mkdir(parents=True)
+        (output_dir / "checkpoints" / "last.ckpt").write_bytes(b"retrained")
+        return "model", "trainer", {"evaluated_checkpoint": {"file": "last.ckpt"}, "trained_in": "here"}
+
+    monkeypatch.setattr(training, "fit", fake_fit)
+    with caplog.at_level("WARNING", logger="gesture_lit.training"):
+        _, _, facts = training.fit_or_reuse(cfg, None, tmp_path / "run")
+    assert trained and facts["checkpoint_source"] == "trained"
+    assert (store / "model.ckpt").read_bytes() == b"retrained"
+    (aside,) = store.glob("model.ckpt.corrupt-*")
+    assert aside.read_bytes() == truncated
+    (line,) = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert str(store / "model.ckpt") in line and aside.name in line and "\n" not in line
+
+
+def test_resuming_from_a_truncated_checkpoint_names_the_file_in_one_line(tmp_path, shared_cache):
+    from gesture_lit.checkpoint import CheckpointError
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+    from gesture_lit.training import resume_checkpoint
+
+    killed = tmp_path / "killed"
+    (killed / "checkpoints").mkdir(parents=True)
+    last = killed / "checkpoints" / "last.ckpt"
+    last.write_bytes(SHIPPED_CHECKPOINT.read_bytes()[:4096])
+    for override in (f"resume={killed}", f"ckpt_path={last}"):
+        cfg = compose_config([*TINY_RUN, override], tmp_path / "run", shared_cache)
+        with pytest.raises(CheckpointError) as error:
+            resume_checkpoint(cfg)
+        assert str(last) in str(error.value) and "\n" not in str(error.value)
