@@ -16,12 +16,18 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
+from gesture_lit import naming
+
 os.environ.setdefault("GESTURE_LIT_ROOT", str(Path(__file__).resolve().parent))
 
 
 @hydra.main(version_base="1.3", config_path="conf", config_name="train")
 def main(cfg: DictConfig) -> float:
     from gesture_lit.training import record_failure, train
+
+    # Hydra names the run folder with ${safe_dirname:...}: registered when this module is imported, and
+    # again here, since a launcher's worker process unpickles main (which imports `naming`) without it.
+    naming.register_resolvers()
 
     # Lightning installs its own console handlers; let its records go through Hydra's (console + run log)
     # once instead of twice.

@@ -1,0 +1,45 @@
+"""Run folder names made from Hydra's override string: one path component, bounded in length.
+
+`conf/hydra/default.yaml` names run and sweep-job folders `${safe_dirname:${hydra.job.override_dirname}}`.
+Raw override values would otherwise become path components: `task_name=../../../x` climbs out of `outputs/`,
+an absolute path value nests folders, and a long override list exceeds the filesystem's 255-byte name limit.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+
+from omegaconf import OmegaConf
+
+# Characters (after the time prefix, e.g. 16 for "12-00-00-000000_") a run folder's override part may
+# have: well under the 255-byte name limit of common filesystems, leaving room for the full path.
+MAX_NAME_CHARACTERS = 120
+HASH_CHARACTERS = 8
+_UNSAFE = re.compile(r"[^A-Za-z0-9._,=+@-]")
+
+
+def safe_dirname(text: object, max_characters: int = MAX_NAME_CHARACTERS) -> str:
+    """`text` (e.g. "model=baseline,seed=3") as one folder name of at most `max_characters` ASCII characters.
+
+    Every character other than letters, digits and `. _ , = + @ -` becomes `_` (path separators included, so
+    the name is one path component and never `.` or `..`). A name that had to change, or is longer than
+    `max_characters`, is cut and ends in `-` and the first 8 hex digits of the SHA-256 of the full text, so
+    different override strings keep different names. Text that is already safe and short is kept as it is.
+    """
+    text = "" if text is None else str(text)
+    name = _UNSAFE.sub("_", text)
+    if name in (".", ".."):
+        name = "_" * len(name)
+    if name == text and len(name) <= max_characters:
+        return name
+    digest = hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()[:HASH_CHARACTERS]
+    return f"{name[: max_characters - HASH_CHARACTERS - 1]}-{digest}"
+
+
+def register_resolvers() -> None:
+    """Make `${safe_dirname:...}` available to configs (idempotent; train.py calls it before Hydra starts)."""
+    OmegaConf.register_new_resolver("safe_dirname", safe_dirname, replace=True)
+
+
+register_resolvers()
