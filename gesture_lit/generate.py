@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from gesture_lit.data.features import load_sound, mfcc_from_sound, prosody_from_sound
+from gesture_lit.interrupt import TERMINATED_STATUS, Terminated, sigterm_as_interrupt
 from gesture_lit.noise import NOISE_KINDS
 
 OPTIONS = {
@@ -204,11 +205,18 @@ def run(argv: list[str]) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line; returns the exit status: 0, 2 for bad input, 130 / 143 when interrupted by Ctrl-C
+    / SIGTERM (either way the outputs written so far are removed)."""
     try:
-        written = run(sys.argv[1:] if argv is None else argv)
+        with sigterm_as_interrupt():
+            written = run(sys.argv[1:] if argv is None else argv)
     except (GenerateError, FileNotFoundError, ValueError) as error:
         print(f"generate: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as error:
+        terminated = isinstance(error, Terminated)
+        print(f"generate: {error or 'interrupted'}; partial outputs removed", file=sys.stderr)
+        return TERMINATED_STATUS if terminated else 130
     for path in written:
         print(path)
     return 0

@@ -36,6 +36,7 @@ from tqdm.auto import tqdm
 from gesture_lit.data.bvh import Bvh, forward_kinematics, load_bvh, resample
 from gesture_lit.data.synthetic import UPPER_BODY_JOINTS
 from gesture_lit.export import as_joint_frames
+from gesture_lit.interrupt import TERMINATED_STATUS, Terminated, sigterm_as_interrupt
 
 UPPER_BODY_CHAINS = [
     ["Spine", "Spine1", "Neck", "Head", "Head_End"],
@@ -392,6 +393,15 @@ def _parse_arguments(argv: list[str]) -> tuple[Path, dict]:
 def main(argv=None) -> int:
     """The command line (see the module docstring). Returns the exit status: 0, or 1 with a message."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        with sigterm_as_interrupt():  # SIGTERM, like Ctrl-C, removes the temporary .mp4
+            return _render_command(argv)
+    except KeyboardInterrupt as error:
+        print(f"error: {error or 'interrupted'}; no video written", file=sys.stderr)
+        return TERMINATED_STATUS if isinstance(error, Terminated) else 130
+
+
+def _render_command(argv: list[str]) -> int:
     try:
         source, options = _parse_arguments(argv)
         positions, names, bones, fps = load_motion(
