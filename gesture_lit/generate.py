@@ -5,7 +5,8 @@
 
 For each of `samples` noise seeds (seed, seed + 1, ...) it writes `<wav name>_sample<k>.npy` (T x 33 poses,
 file units, 20 fps), `.bvh` (the full skeleton, by inverse kinematics, see `gesture_lit.export`) and, with
-video=true, `.mp4` (stick figure with the speech as sound track). Without `ckpt` it takes the most recent run
+video=true, `.mp4` (stick figure with the speech as sound track; the default where the optional `video`
+extra, imageio-ffmpeg, is installed, and said so where it is not). Without `ckpt` it takes the most recent run
 under outputs/, or, where there is none, the model shipped inside the package (`gesture_lit/pretrained/`). Features are extracted with the training run's settings and scaled with its scalers, both read
 from the checkpoint, which is data: loading it runs no code from it (see `gesture_lit.checkpoint`).
 """
@@ -33,7 +34,7 @@ OPTIONS = {
     "out": None,
     "which": "last",
     "template": None,
-    "video": "true",
+    "video": None,  # default: true where the video writer (the `video` extra) is installed
     "outputs": "outputs",
 }
 
@@ -154,6 +155,42 @@ def template_skeleton(template: str | None, skeleton: dict | None):
     return skeleton_from_data(skeleton)
 
 
+def want_video(value: str | None) -> bool:
+    """The `video` option: true / false, or None (not given): whether the video writer is installed."""
+    from gesture_lit.render import video_writer_available
+
+    if value is None:
+        if not video_writer_available():
+            print(
+                "generate: no .mp4 videos: the video writer is not installed (pip install 'gesture-lit[video]'; "
+                "video=false skips this note)",
+                file=sys.stderr,
+            )
+        return video_writer_available()
+    if value.lower() not in ("1", "true", "yes", "0", "false", "no"):
+        raise GenerateError(f"video must be true or false, got {value!r}")
+    if value.lower() in ("1", "true", "yes") and not video_writer_available():
+        raise GenerateError(
+            "video=true needs the video writer: pip install 'gesture-lit[video]' (imageio-ffmpeg), or video=false"
+        )
+    return value.lower() in ("1", "true", "yes")
+
+
+def output_folder(value: str | None, wav: Path) -> Path:
+    """The folder the samples go to (default outputs/generated/<wav name>); GenerateError where it is a file."""
+    out = Path(value or Path("outputs") / "generated" / wav.stem).expanduser()
+    if out.exists() and not out.is_dir():
+        raise GenerateError(f"out={out}: is a file, not a folder")
+    return out
+
+
+def make_folder(out: Path) -> None:
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise GenerateError(f"out={out}: cannot create the folder ({error.strerror or error})") from None
+
+
 def run(argv: list[str]) -> list[Path]:
     options = parse_arguments(argv)
     wav = Path(options["audio"]).expanduser()
@@ -169,6 +206,8 @@ def run(argv: list[str]) -> list[Path]:
         ) from error
     if samples < 1:
         raise GenerateError(f"samples must be >= 1, got {samples}")
+    video = want_video(options["video"])
+    out = output_folder(options["out"], wav)  # checked before any work is done, made once there is output
     checkpoint = find_checkpoint(options["ckpt"], Path(options["outputs"]), options["which"])
     model, config, scalers, skeleton = load_run(checkpoint, options["noise"], chunk, p_repeat)
     batch = speech_batch(wav, config, scalers)
@@ -176,12 +215,12 @@ def run(argv: list[str]) -> list[Path]:
 
     from gesture_lit.export import export_bvh
 
-    out = Path(options["out"] or Path("outputs") / "generated" / wav.stem).expanduser()
-    out.mkdir(parents=True, exist_ok=True)
     template = template_skeleton(options["template"], skeleton)
+    make_folder(out)
     fps = float(config["data"]["fps"])
     joints = list(config["data"]["joints"])
     written: list[Path] = []
+    reports: list[str] = []
     try:
         for k, motion in enumerate(motions):
             stem = out / f"{wav.stem}_sample{k}"
@@ -189,18 +228,24 @@ def run(argv: list[str]) -> list[Path]:
             np.save(written[-1], motion.astype(np.float32))
             written.append(stem.with_suffix(".bvh"))
             error = export_bvh(written[-1], motion, template, joint_names=joints, fps=fps)
-            print(
+            reports.append(
                 f"{stem}.bvh: {len(motion)} frames; IK position error max {error['max_error']:.3g} file units"
             )
-            if options["video"].lower() in ("1", "true", "yes"):
+            if video:
                 from gesture_lit.render import render_video
 
                 written.append(stem.with_suffix(".mp4"))
                 render_video(motion, written[-1], fps=fps, joint_names=joints, audio=wav)
-    except BaseException:
+    except BaseException as error:
         for path in written:  # no partial outputs
             path.unlink(missing_ok=True)
+        if isinstance(error, OSError):  # full disk, read-only folder, ...
+            raise GenerateError(f"{written[-1]}: cannot write it ({error.strerror or error})") from None
+        if isinstance(error, RuntimeError):  # ffmpeg failed (its message names the file): on one line
+            raise GenerateError(" ".join(str(error).split())[:500]) from None
         raise
+    for line in reports:  # only once every file is written
+        print(line)
     return written
 
 

@@ -238,6 +238,13 @@ def render_still(
 # Video
 
 
+def video_writer_available() -> bool:
+    """Whether videos can be written: the optional imageio-ffmpeg package (the `video` extra) is installed."""
+    import importlib.util
+
+    return importlib.util.find_spec("imageio_ffmpeg") is not None
+
+
 def ffmpeg_executable() -> str:
     """The ffmpeg binary of the imageio-ffmpeg package; a clear error where it is not installed."""
     try:

@@ -103,3 +103,73 @@ def test_generate_bad_inputs_give_clear_errors(trained_run, speech_file, tmp_pat
     assert main([f"ckpt={trained_run}", f"audio={text}", f"out={tmp_path / 'o2'}"]) == 2
     assert "notes.wav" in capsys.readouterr().err
     assert not (tmp_path / "o2").exists() or not any((tmp_path / "o2").iterdir())
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Output problems: one line each, nothing left behind (the shipped model, so no training is needed)
+
+
+def shipped(tmp_path, *arguments):
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    wav = tone_wav(tmp_path / "speech.wav")
+    return main([f"ckpt={SHIPPED_CHECKPOINT}", f"audio={wav}", "samples=2", *arguments])
+
+
+def one_line_error(capsys) -> str:
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("generate: "), captured.err
+    assert captured.out == ""  # no path printed for a file that is then removed
+    return lines[0]
+
+
+def test_without_the_video_writer_video_defaults_to_off_and_says_so(tmp_path, capsys, monkeypatch):
+    import gesture_lit.render
+
+    monkeypatch.setattr(gesture_lit.render, "video_writer_available", lambda: False)
+    out = tmp_path / "out"
+    assert shipped(tmp_path, f"out={out}") == 0
+    captured = capsys.readouterr()
+    assert sorted(p.suffix for p in out.iterdir()) == [".bvh", ".bvh", ".npy", ".npy"]
+    (note,) = captured.err.strip().splitlines()
+    assert "no .mp4" in note and "video" in note
+    assert shipped(tmp_path, f"out={tmp_path / 'o2'}", "video=true") == 2
+    assert "video=true needs the video writer" in one_line_error(capsys)
+    assert not (tmp_path / "o2").exists()
+
+
+def test_out_that_is_a_file_is_one_line(tmp_path, capsys):
+    existing = tmp_path / "taken.txt"
+    existing.write_text("x")
+    assert shipped(tmp_path, f"out={existing}", "video=false") == 2
+    assert f"out={existing}: is a file" in one_line_error(capsys)
+    assert shipped(tmp_path, f"out={existing / 'below'}", "video=false") == 2
+    assert str(existing) in one_line_error(capsys)
+    assert existing.read_text() == "x"
+
+
+@pytest.mark.parametrize(
+    "code, reason", [("EROFS", "Read-only file system"), ("ENOSPC", "No space left on device")]
+)
+def test_a_folder_that_cannot_be_written_is_one_line_and_leaves_nothing(
+    tmp_path, capsys, monkeypatch, code, reason
+):
+    """A read-only folder (simulated: the tests may run as root, whom permissions do not stop) and a full
+    disk: the write fails on the second sample, after the first sample's files were written."""
+    import errno
+
+    real_save, saved = np.save, []
+
+    def save_once(path, array, *args, **kwargs):
+        if saved:
+            raise OSError(getattr(errno, code), reason)
+        saved.append(path)
+        return real_save(path, array, *args, **kwargs)
+
+    monkeypatch.setattr(np, "save", save_once)
+    out = tmp_path / "out"
+    assert shipped(tmp_path, f"out={out}", "video=false") == 2
+    line = one_line_error(capsys)
+    assert "speech_sample1.npy: cannot write it" in line and reason in line
+    assert sorted(out.iterdir()) == []
