@@ -122,3 +122,32 @@ def test_datamodule_scales_with_training_statistics_and_batches(shared_cache):
     other = GestureDataModule(corpus, shared_cache / "features", UPPER_BODY_JOINTS, progress=False)
     other.load_state_dict(state)
     np.testing.assert_allclose(other.scalers["motion"].data_min, datamodule.scalers["motion"].data_min)
+
+
+@pytest.mark.parametrize(
+    "spoil, problem",
+    [
+        (lambda a: a["motion"].__setitem__((3, 4), np.nan), "motion is not finite (first at frame 3)"),
+        (lambda a: a.__setitem__("motion", a["motion"][:, :30]), "motion has 30 columns, expected 33"),
+        (lambda a: a.__setitem__("mfcc", a["mfcc"][:-2]), "frame counts"),
+    ],
+    ids=["nan motion", "30 motion columns", "lengths differ"],
+)
+def test_a_cache_entry_that_is_not_valid_features_is_extracted_again(
+    tiny_splits, tmp_path, spoil, problem, caplog
+):
+    cache = FeatureCache(tmp_path)
+    utterance = tiny_splits.train[0]
+    (good,), _ = load_features([utterance], SETTINGS, cache, progress=False)
+    bad = {k: v.copy() for k, v in good.items()}
+    spoil(bad)
+    key = cache.key(utterance, SETTINGS)
+    cache.save(key, bad)  # a valid .npz holding bad features (a bug, a disk error inside the data)
+    with caplog.at_level("WARNING", logger="gesture_lit.data.prepare"):
+        (again,), extracted = load_features([utterance], SETTINGS, cache, progress=False)
+    assert extracted == 1
+    for name in good:
+        np.testing.assert_array_equal(again[name], good[name])
+    (line,) = [r.getMessage() for r in caplog.records]
+    assert str(cache.path(key)) in line and problem in line
+    assert cache.load(key, SETTINGS) is not None  # the entry was written again, whole

@@ -104,6 +104,28 @@ def extract_utterance(utterance: Utterance, settings: FeatureSettings) -> dict[s
     }
 
 
+def feature_problem(arrays: dict[str, np.ndarray], settings: FeatureSettings | None = None) -> str | None:
+    """Why `arrays` are not one utterance's features (None when they are): every array 2-D, floating point,
+    finite, with one common number of frames T >= 1; with `settings`, "speech" (T, 6), "mfcc" (T, n_mfcc)
+    and "motion" (T, 3 * len(joints))."""
+    columns = {}
+    if settings is not None:
+        columns = {"speech": 6, "mfcc": settings.n_mfcc, "motion": 3 * len(settings.joints)}
+    lengths = set()
+    for name in ARRAY_KEYS:
+        values = arrays[name]
+        if values.ndim != 2 or not np.issubdtype(values.dtype, np.floating):
+            return f"{name} is {values.dtype} of shape {values.shape}, expected 2-D floating point"
+        if name in columns and values.shape[1] != columns[name]:
+            return f"{name} has {values.shape[1]} columns, expected {columns[name]}"
+        if not np.isfinite(values).all():
+            return f"{name} is not finite (first at frame {int(np.argwhere(~np.isfinite(values))[0, 0])})"
+        lengths.add(len(values))
+    if len(lengths) != 1 or 0 in lengths:
+        return f"frame counts {sorted(lengths)} differ or are 0"
+    return None
+
+
 def _file_digest(path: Path) -> str:
     digest = hashlib.sha256()
     with open(path, "rb") as f:
@@ -130,16 +152,23 @@ class FeatureCache:
     def path(self, key: str) -> Path:
         return self.root / f"{key}.npz"
 
-    def load(self, key: str) -> dict[str, np.ndarray] | None:
-        """The cached arrays, or None when absent or unreadable (an unreadable entry is reported and removed)."""
+    def load(self, key: str, settings: FeatureSettings | None = None) -> dict[str, np.ndarray] | None:
+        """The cached arrays, or None when absent, unreadable or not valid features (`feature_problem`,
+        shapes checked against `settings` where given): such an entry is reported in one line and removed,
+        so the utterance is extracted again."""
         path = self.path(key)
         if not path.is_file():
             return None
         try:
-            with np.load(path) as data:
+            with np.load(path, allow_pickle=False) as data:
                 arrays = {k: data[k] for k in ARRAY_KEYS}
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as error:
             log.warning("feature cache: ignoring unreadable entry %s (%s)", path, error)
+            path.unlink(missing_ok=True)
+            return None
+        problem = feature_problem(arrays, settings)
+        if problem is not None:
+            log.warning("feature cache: ignoring bad entry %s (%s); extracting again", path, problem)
             path.unlink(missing_ok=True)
             return None
         return arrays
@@ -168,7 +197,7 @@ def load_features(
     bar = tqdm(utterances, desc=description, unit="file", disable=not progress or len(utterances) < 2)
     for utterance in bar:
         key = cache.key(utterance, settings) if cache is not None else None
-        arrays = cache.load(key) if cache is not None else None
+        arrays = cache.load(key, settings) if cache is not None else None
         if arrays is None:
             arrays = extract_utterance(utterance, settings)
             extracted += 1
