@@ -360,3 +360,18 @@ def test_bad_numbers_fail_before_anything_runs_naming_the_key(override, key, tmp
     with pytest.raises(ValueError, match=rf"^{re.escape(key)} must be a finite number"):
         check_config(compose_config(["noise=variating", override], tmp_path, tmp_path / "cache"))
     check_config(compose_config(["noise=variating"], tmp_path, tmp_path / "cache"))  # the defaults pass
+
+
+def test_audio_with_no_voiced_frames_is_reported_naming_the_file(tmp_path, caplog):
+    """A DC offset only (a recording of nothing through a biased input): finite features, and one warning
+    that the file holds no pitch."""
+    wav = write_wav(tmp_path / "dc.wav", np.full(32000, 0.3), 16000)
+    with caplog.at_level("WARNING", logger="gesture_lit.data.features"):
+        features = assert_finite_features(make_utterance(tmp_path, wav=wav))
+    assert (features["speech"][:, 3] == 0).all()  # f0
+    (line,) = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert str(wav) in line and "no voiced frames" in line
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="gesture_lit.data.features"):
+        assert_finite_features(make_utterance(tmp_path))  # speech: no warning
+    assert caplog.records == []

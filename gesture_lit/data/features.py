@@ -15,6 +15,7 @@ for 20 fps). The number of frames is T = floor(len(arange(0, duration - 0.005, 0
 
 from __future__ import annotations
 
+import logging
 import math
 import numbers
 from pathlib import Path
@@ -34,6 +35,8 @@ MFCC_MAX_COEFFICIENTS = 27  # c0 + 26 cepstral coefficients from the 27 filters 
 MFCC_WINDOW_LENGTH_S = 0.025  # Praat's Gaussian window: 50 ms physical, about 25 ms effective
 
 SILENCE_LEVEL = 1e-6  # largest |sample| of a file still counted as digital silence
+
+log = logging.getLogger(__name__)
 
 
 class AudioError(ValueError):
@@ -179,6 +182,11 @@ def prosody_from_sound(sound: parselmouth.Sound, fps: float = 20.0, name: str | 
     # One Python call per 5 ms (120,000 for 10 minutes) takes well under a second, so Praat's own
     # interpolation is used rather than a re-implementation.
     f0_hz = np.nan_to_num(np.array([pitch.get_value_at_time(t) for t in times]), nan=0.0)
+    if not (f0_hz > 0).any():  # e.g. a DC offset, hum or noise only: usable, but no pitch to learn from
+        log.warning(
+            "%s: no voiced frames (Praat finds no pitch between 75 and 600 Hz): its f0 features are all 0",
+            name,
+        )
     level_db = np.nan_to_num(np.array([intensity.get_value(t) for t in times]), nan=0.0)
     level_db = np.maximum(level_db, np.finfo(float).eps)
 
