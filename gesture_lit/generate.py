@@ -206,10 +206,21 @@ def run(argv: list[str]) -> list[Path]:
         ) from error
     if samples < 1:
         raise GenerateError(f"samples must be >= 1, got {samples}")
+    if chunk is not None and chunk < 1:
+        raise GenerateError(f"noise.F must be >= 1 frame, got {chunk}")
+    if p_repeat is not None and not 0.0 <= p_repeat <= 1.0:
+        raise GenerateError(f"noise.p_repeat must be a probability from 0 to 1, got {p_repeat}")
     video = want_video(options["video"])
     out = output_folder(options["out"], wav)  # checked before any work is done, made once there is output
     checkpoint = find_checkpoint(options["ckpt"], Path(options["outputs"]), options["which"])
     model, config, scalers, skeleton = load_run(checkpoint, options["noise"], chunk, p_repeat)
+    noise_options = [f"{k}={options[k]}" for k in ("noise", "noise.F", "noise.p_repeat") if options[k]]
+    if noise_options and not model.is_generative:
+        print(
+            f"generate: warning: {checkpoint} holds a deterministic model ({type(model).__name__}), which takes "
+            f"no noise: {' '.join(noise_options)} has no effect and every sample is the same",
+            file=sys.stderr,
+        )
     batch = speech_batch(wav, config, scalers)
     motions = generate_samples(model, batch, list(range(seed, seed + samples)), scalers)
 

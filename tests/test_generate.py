@@ -173,3 +173,48 @@ def test_a_folder_that_cannot_be_written_is_one_line_and_leaves_nothing(
     line = one_line_error(capsys)
     assert "speech_sample1.npy: cannot write it" in line and reason in line
     assert sorted(out.iterdir()) == []
+
+
+def deterministic_checkpoint(tmp_path):
+    """A small baseline (deterministic) model in the shipped checkpoint's place: its data settings, scalers
+    and skeleton, an untrained BaselineModule's hyper-parameters and weights."""
+    import torch
+
+    from gesture_lit.models.baseline import BaselineModule
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    state = torch.load(SHIPPED_CHECKPOINT, map_location="cpu", weights_only=True)
+    n_mfcc = state["config"]["data"]["n_mfcc"]
+    model = BaselineModule(speech_dim=n_mfcc, ae_hidden=8, repr_dim=4, speech_hidden=8, context=5)
+    state["config"]["model"] = {"_target_": "gesture_lit.models.baseline.BaselineModule"}
+    state["hyper_parameters"] = dict(model.hparams)
+    state["state_dict"] = model.state_dict()
+    state.pop("gesture_lit_generation_only", None)
+    path = tmp_path / "baseline.ckpt"
+    torch.save(state, path)
+    return path
+
+
+def test_noise_settings_for_a_deterministic_model_are_warned_about(tmp_path, capsys):
+    checkpoint, wav = deterministic_checkpoint(tmp_path), tone_wav(tmp_path / "speech.wav")
+    common = [f"ckpt={checkpoint}", f"audio={wav}", "samples=1", "video=false"]
+    assert main([*common, f"out={tmp_path / 'a'}"]) == 0
+    assert "warning" not in capsys.readouterr().err
+    assert main([*common, f"out={tmp_path / 'b'}", "noise=variating", "noise.F=40"]) == 0
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "deterministic model (BaselineModule)" in line and "noise=variating noise.F=40" in line
+
+
+def test_noise_lengths_out_of_range_are_one_line(tmp_path, capsys):
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    for bad, key in (
+        ("noise.F=0", "noise.F"),
+        ("noise.F=-5", "noise.F"),
+        ("noise.p_repeat=2", "noise.p_repeat"),
+    ):
+        wav = tone_wav(tmp_path / "speech.wav")
+        out = tmp_path / "out"
+        assert main([f"ckpt={SHIPPED_CHECKPOINT}", f"audio={wav}", f"out={out}", "noise=variating", bad]) == 2
+        assert one_line_error(capsys).startswith(f"generate: {key} must be")
+        assert not out.exists()
