@@ -16,6 +16,8 @@ discriminator, no optimizer states): the shipped model (`gesture_lit/pretrained/
 
 from __future__ import annotations
 
+import re
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -62,10 +64,19 @@ class CheckpointError(ValueError):
 def read_checkpoint(path: str | Path) -> dict:
     """The checkpoint's contents (tensors and plain values), or CheckpointError naming the file."""
     path = Path(path)
+    if path.is_file() and not zipfile.is_zipfile(path):  # what torch.save writes is a zip archive
+        raise CheckpointError(
+            f"{path}: not a checkpoint (not the zip archive torch.save writes: another kind of file, or "
+            "truncated)"
+        )
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as error:  # torch raises many kinds for a truncated or foreign file
         reason = str(error).split("\n")[0].strip() or type(error).__name__
+        if re.search(r"weights[ _]only", str(error), re.IGNORECASE):  # torch's advice to load it unsafely
+            reason = "it holds objects other than tensors and plain values, which are not loaded"
+        elif "inline_container" in reason:
+            reason = "a zip archive, but not one that torch.save wrote"
         raise CheckpointError(f"{path}: not a loadable checkpoint (corrupt or truncated? {reason})") from None
     if not isinstance(state, dict) or "state_dict" not in state:
         raise CheckpointError(f"{path}: not a Lightning checkpoint (no state_dict inside)")

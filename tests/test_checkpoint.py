@@ -95,3 +95,28 @@ def test_a_run_with_every_model_option_saves_a_checkpoint_that_loads_as_data(tmp
     model = load_model(tmp_path / "checkpoints" / "last.ckpt")  # weights_only: plain values only inside
     assert model.generator_ema is not None and model.hparams.skeleton_output
     assert metrics["test"]["bone_length_error"]["mean"] < 0.5  # cm: the skeleton layer keeps the bones
+
+
+def test_a_file_that_is_not_a_checkpoint_is_one_line_without_torchs_advice(tmp_path, capsys):
+    import fractions
+    import pickle
+    import zipfile
+
+    files = {
+        "random.ckpt": lambda p: p.write_bytes(np.random.default_rng(0).bytes(5000)),
+        "text.ckpt": lambda p: p.write_text("hello"),
+        "pickle.ckpt": lambda p: p.write_bytes(pickle.dumps({"state_dict": {}})),
+        "other.zip": lambda p: zipfile.ZipFile(p, "w").close(),
+        "objects.ckpt": lambda p: torch.save({"state_dict": {}, "third": fractions.Fraction(1, 3)}, p),
+    }
+    wav = tone_wav(tmp_path / "speech.wav")
+    for name, write in files.items():
+        path = tmp_path / name
+        write(path)
+        with pytest.raises(CheckpointError) as error:
+            load_model(path)
+        message = str(error.value)
+        assert message.startswith(f"{path}: not a") and "\n" not in message
+        assert not any(advice in message.lower() for advice in ("weights_only", "weights only", "\x1b"))
+        assert main([f"ckpt={path}", f"audio={wav}", f"out={tmp_path / 'o'}", "video=false"]) == 2
+        assert capsys.readouterr().err == f"generate: {message}\n"
