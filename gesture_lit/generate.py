@@ -77,10 +77,33 @@ def find_checkpoint(ckpt: str | None, outputs: Path, which: str = "last") -> Pat
         return SHIPPED_CHECKPOINT
     path = Path(ckpt).expanduser()
     if path.is_dir():
-        path = path / "checkpoints" / f"{which}.ckpt"
+        run, path = path, path / "checkpoints" / f"{which}.ckpt"
+        if not path.is_file():
+            path = reused_model(run) or path
     if not path.is_file():
         raise GenerateError(f"checkpoint not found: {path}")
     return path
+
+
+def reused_model(run: Path) -> Path | None:
+    """The trained-model store's checkpoint that a run folder without checkpoints/ evaluated: a run that
+    reused an earlier run's model records `"checkpoint_source": "reused <store entry>"` in its metrics.json;
+    None where it records no such entry."""
+    import json
+
+    try:
+        source = json.loads((run / "metrics.json").read_text()).get("checkpoint_source", "")
+    except (OSError, ValueError, AttributeError):
+        return None
+    if not isinstance(source, str) or not source.startswith("reused "):
+        return None
+    store = Path(source[len("reused ") :])
+    print(
+        f"generate: {run} reused a trained model; using its store entry {store / 'model.ckpt'} (the "
+        "checkpoint that run evaluated)",
+        file=sys.stderr,
+    )
+    return store / "model.ckpt"
 
 
 def load_run(checkpoint: Path, noise: str | None = None, chunk_frames: int | None = None, p_repeat=None):

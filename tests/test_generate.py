@@ -218,3 +218,27 @@ def test_noise_lengths_out_of_range_are_one_line(tmp_path, capsys):
         assert main([f"ckpt={SHIPPED_CHECKPOINT}", f"audio={wav}", f"out={out}", "noise=variating", bad]) == 2
         assert one_line_error(capsys).startswith(f"generate: {key} must be")
         assert not out.exists()
+
+
+def test_a_run_that_reused_a_trained_model_generates_from_the_store(tmp_path, capsys):
+    """Such a run has no checkpoints/; its metrics.json names the store entry it evaluated."""
+    import json
+    import shutil
+
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    store = tmp_path / "log" / "trained" / "0123456789abcdef"
+    store.mkdir(parents=True)
+    shutil.copyfile(SHIPPED_CHECKPOINT, store / "model.ckpt")
+    run_folder = tmp_path / "log" / "runs" / "reusing"
+    run_folder.mkdir(parents=True)
+    (run_folder / "metrics.json").write_text(json.dumps({"checkpoint_source": f"reused {store}"}))
+    wav = tone_wav(tmp_path / "speech.wav")
+    out = tmp_path / "out"
+    arguments = [f"ckpt={run_folder}", f"audio={wav}", f"out={out}", "samples=1", "video=false"]
+    assert main(arguments) == 0
+    assert str(store / "model.ckpt") in capsys.readouterr().err
+    assert (out / "speech_sample0.bvh").is_file()
+    (run_folder / "metrics.json").write_text(json.dumps({"checkpoint_source": "trained"}))
+    assert main(arguments) == 2
+    assert "checkpoint not found" in capsys.readouterr().err
