@@ -9,6 +9,7 @@ Examples:
 
 import logging
 import os
+import sys
 from pathlib import Path
 
 import hydra
@@ -37,12 +38,40 @@ def main(cfg: DictConfig) -> float:
         metrics = train(cfg)
     except Exception as error:
         if HydraConfig.get().mode != RunMode.MULTIRUN:
-            raise
+            if not is_bad_input(error):
+                raise  # a bug: the whole traceback
+            # Bad input (a file, a key, a value): the message in one line; the run folder says it failed.
+            record_failure(Path(cfg.paths.output_dir), error)
+            logging.getLogger(__name__).error(
+                "%s (run folder %s: failed, traceback in error.txt)", one_line(error), cfg.paths.output_dir
+            )
+            sys.exit(2)
         # In a sweep, one failing job must neither stop the others nor vanish: record it and go on.
         record_failure(Path(cfg.paths.output_dir), error)
         logging.getLogger(__name__).exception("job failed; recorded in metrics.json, the sweep goes on")
         return float("nan")
     return metrics.get("test", {}).get("kde_mean", float("nan"))
+
+
+def is_bad_input(error: BaseException) -> bool:
+    """Errors that report bad input (a file, a config key or value) in their message, not a bug: ValueError
+    (the data, config and checkpoint checks raise it or a subclass), a missing file, an OmegaConf error, or
+    any of these raised inside Hydra's instantiate."""
+    from hydra.errors import InstantiationException
+    from omegaconf.errors import OmegaConfBaseException
+
+    if isinstance(error, InstantiationException) and error.__cause__ is not None:
+        error = error.__cause__
+    return isinstance(error, (ValueError, FileNotFoundError, NotADirectoryError, OmegaConfBaseException))
+
+
+def one_line(error: BaseException) -> str:
+    """`Type: message` of the error (of its cause, for one raised inside instantiate) on one line."""
+    from hydra.errors import InstantiationException
+
+    if isinstance(error, InstantiationException) and error.__cause__ is not None:
+        error = error.__cause__
+    return " ".join(f"{type(error).__name__}: {error}".split())
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ ValueError whose one-line message names the file, with no warning on the way and
 Audio that is merely unusual (clipped, 8 or 96 kHz, 4 channels) must give finite features instead.
 """
 
+import json
 import re
 import subprocess
 import warnings
@@ -324,14 +325,47 @@ def test_unknown_model_fails_naming_the_option_and_listing_the_choices(tmp_path)
     assert not (tmp_path / "log").exists()
 
 
+def assert_one_line_failure(result: subprocess.CompletedProcess, log: Path, *fragments: str) -> None:
+    """train.py failed on bad input: exit status 2, no traceback, one error line holding every fragment, and
+    the run folder marked failed (metrics.json with the error, the traceback in error.txt), no checkpoint."""
+    output = result.stdout + result.stderr
+    assert result.returncode == 2 and "Traceback" not in output, output[-3000:]
+    (line,) = [line for line in output.splitlines() if "[ERROR]" in line]
+    assert all(fragment in line for fragment in fragments), line
+    (metrics,) = log.rglob("metrics.json")
+    recorded = json.loads(metrics.read_text())
+    assert recorded["status"] == "failed" and all(f in recorded["error"] for f in fragments)
+    assert (metrics.parent / "error.txt").is_file()
+    assert list(log.rglob("*.ckpt")) == []
+
+
 @pytest.mark.slow
 def test_non_integer_max_steps_fails_naming_the_key(tmp_path):
     result = run_train(["trainer.max_steps=abc"], tmp_path)
-    assert result.returncode != 0
-    report = error_report(result)
-    assert "trainer.max_steps" in report and "'abc'" in report, report[-2000:]
-    assert list((tmp_path / "log").rglob("metrics.json")) == []
-    assert list((tmp_path / "log").rglob("*.ckpt")) == []
+    assert_one_line_failure(result, tmp_path / "log", "trainer.max_steps", "'abc'")
+
+
+@pytest.mark.slow
+def test_a_missing_corpus_folder_fails_in_one_line(tmp_path):
+    """Raised inside Hydra's instantiate (FolderCorpus): the cause's message, not Hydra's wrapper."""
+    arguments = [
+        "data=folder",
+        f"data.corpus.root={tmp_path / 'nowhere'}",
+        f"paths.log_dir={tmp_path / 'log'}",
+    ]
+    result = run_train_script([*arguments, f"paths.cache_dir={tmp_path / 'cache'}"], timeout=300)
+    assert_one_line_failure(result, tmp_path / "log", "folder not found", str(tmp_path / "nowhere"))
+
+
+@pytest.mark.slow
+def test_resuming_from_a_truncated_checkpoint_fails_in_one_line_naming_it(tmp_path):
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    last = tmp_path / "killed" / "checkpoints" / "last.ckpt"
+    last.parent.mkdir(parents=True)
+    last.write_bytes(SHIPPED_CHECKPOINT.read_bytes()[:49152])
+    result = run_train([f"resume={tmp_path / 'killed'}", "reuse_trained=false"], tmp_path)
+    assert_one_line_failure(result, tmp_path / "log", str(last), "not a checkpoint")
 
 
 def test_bvh_with_no_frames_names_the_file(tmp_path):
