@@ -16,10 +16,15 @@ discriminator, no optimizer states): the shipped model (`gesture_lit/pretrained/
 
 from __future__ import annotations
 
+import re
+import zipfile
 from pathlib import Path
+from typing import Any
 
 import torch
+from lightning.pytorch.plugins.io import TorchCheckpointIO
 
+from gesture_lit.atomic import atomic_open
 from gesture_lit.models.baseline import BaselineModule
 from gesture_lit.models.gan import GanModule
 
@@ -38,6 +43,20 @@ GENERATION_ONLY = "gesture_lit_generation_only"
 TRAINING_ONLY_PREFIXES = ("discriminator.",)
 
 
+class AtomicCheckpointIO(TorchCheckpointIO):
+    """Lightning's checkpoint writer, made atomic on any filesystem: every checkpoint the Trainer saves
+    (last.ckpt, best.ckpt, `trainer.save_checkpoint`) goes to a temporary file in the checkpoint's own folder,
+    is fsynced and then renamed over the final name (Lightning's own save moves a temporary file, which is a
+    copy across filesystems and can leave a truncated file under the final name when the disk fills).
+    The Trainer gets it from the trainer config's `plugins`."""
+
+    def save_checkpoint(self, checkpoint: dict[str, Any], path, storage_options: Any | None = None) -> None:
+        if storage_options is not None:
+            raise TypeError(f"{type(self).__name__} takes no storage_options")
+        with atomic_open(path, "wb") as handle:
+            torch.save(checkpoint, handle)
+
+
 class CheckpointError(ValueError):
     """A file that is not a loadable gesture-lit checkpoint; the message names it."""
 
@@ -45,10 +64,19 @@ class CheckpointError(ValueError):
 def read_checkpoint(path: str | Path) -> dict:
     """The checkpoint's contents (tensors and plain values), or CheckpointError naming the file."""
     path = Path(path)
+    if path.is_file() and not zipfile.is_zipfile(path):  # what torch.save writes is a zip archive
+        raise CheckpointError(
+            f"{path}: not a checkpoint (not the zip archive torch.save writes: another kind of file, or "
+            "truncated)"
+        )
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as error:  # torch raises many kinds for a truncated or foreign file
         reason = str(error).split("\n")[0].strip() or type(error).__name__
+        if re.search(r"weights[ _]only", str(error), re.IGNORECASE):  # torch's advice to load it unsafely
+            reason = "it holds objects other than tensors and plain values, which are not loaded"
+        elif "inline_container" in reason:
+            reason = "a zip archive, but not one that torch.save wrote"
         raise CheckpointError(f"{path}: not a loadable checkpoint (corrupt or truncated? {reason})") from None
     if not isinstance(state, dict) or "state_dict" not in state:
         raise CheckpointError(f"{path}: not a Lightning checkpoint (no state_dict inside)")
@@ -96,8 +124,6 @@ def load_model(path: str | Path, target: str | None = None, **evaluation_setting
 def write_generation_checkpoint(source: str | Path, target: str | Path) -> Path:
     """Copy of the checkpoint `source` with only what generation needs: the generator's weights (and their
     moving average), hyper-parameters, config, scalers and skeleton; written atomically to `target`."""
-    from gesture_lit.atomic import atomic_open
-
     state = read_checkpoint(source)
     load_model(source)  # it must load as it is
     kept = {k: v for k, v in state["state_dict"].items() if not k.startswith(TRAINING_ONLY_PREFIXES)}

@@ -103,3 +103,142 @@ def test_generate_bad_inputs_give_clear_errors(trained_run, speech_file, tmp_pat
     assert main([f"ckpt={trained_run}", f"audio={text}", f"out={tmp_path / 'o2'}"]) == 2
     assert "notes.wav" in capsys.readouterr().err
     assert not (tmp_path / "o2").exists() or not any((tmp_path / "o2").iterdir())
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Output problems: one line each, nothing left behind (the shipped model, so no training is needed)
+
+
+def shipped(tmp_path, *arguments):
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    wav = tone_wav(tmp_path / "speech.wav")
+    return main([f"ckpt={SHIPPED_CHECKPOINT}", f"audio={wav}", "samples=2", *arguments])
+
+
+def one_line_error(capsys) -> str:
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("generate: "), captured.err
+    assert captured.out == ""  # no path printed for a file that is then removed
+    return lines[0]
+
+
+def test_without_the_video_writer_video_defaults_to_off_and_says_so(tmp_path, capsys, monkeypatch):
+    import gesture_lit.render
+
+    monkeypatch.setattr(gesture_lit.render, "video_writer_available", lambda: False)
+    out = tmp_path / "out"
+    assert shipped(tmp_path, f"out={out}") == 0
+    captured = capsys.readouterr()
+    assert sorted(p.suffix for p in out.iterdir()) == [".bvh", ".bvh", ".npy", ".npy"]
+    (note,) = captured.err.strip().splitlines()
+    assert "no .mp4" in note and "video" in note
+    assert shipped(tmp_path, f"out={tmp_path / 'o2'}", "video=true") == 2
+    assert "video=true needs the video writer" in one_line_error(capsys)
+    assert not (tmp_path / "o2").exists()
+
+
+def test_out_that_is_a_file_is_one_line(tmp_path, capsys):
+    existing = tmp_path / "taken.txt"
+    existing.write_text("x")
+    assert shipped(tmp_path, f"out={existing}", "video=false") == 2
+    assert f"out={existing}: is a file" in one_line_error(capsys)
+    assert shipped(tmp_path, f"out={existing / 'below'}", "video=false") == 2
+    assert str(existing) in one_line_error(capsys)
+    assert existing.read_text() == "x"
+
+
+@pytest.mark.parametrize(
+    "code, reason", [("EROFS", "Read-only file system"), ("ENOSPC", "No space left on device")]
+)
+def test_a_folder_that_cannot_be_written_is_one_line_and_leaves_nothing(
+    tmp_path, capsys, monkeypatch, code, reason
+):
+    """A read-only folder (simulated: the tests may run as root, whom permissions do not stop) and a full
+    disk: the write fails on the second sample, after the first sample's files were written."""
+    import errno
+
+    real_save, saved = np.save, []
+
+    def save_once(path, array, *args, **kwargs):
+        if saved:
+            raise OSError(getattr(errno, code), reason)
+        saved.append(path)
+        return real_save(path, array, *args, **kwargs)
+
+    monkeypatch.setattr(np, "save", save_once)
+    out = tmp_path / "out"
+    assert shipped(tmp_path, f"out={out}", "video=false") == 2
+    line = one_line_error(capsys)
+    assert "speech_sample1.npy: cannot write it" in line and reason in line
+    assert sorted(out.iterdir()) == []
+
+
+def deterministic_checkpoint(tmp_path):
+    """A small baseline (deterministic) model in the shipped checkpoint's place: its data settings, scalers
+    and skeleton, an untrained BaselineModule's hyper-parameters and weights."""
+    import torch
+
+    from gesture_lit.models.baseline import BaselineModule
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    state = torch.load(SHIPPED_CHECKPOINT, map_location="cpu", weights_only=True)
+    n_mfcc = state["config"]["data"]["n_mfcc"]
+    model = BaselineModule(speech_dim=n_mfcc, ae_hidden=8, repr_dim=4, speech_hidden=8, context=5)
+    state["config"]["model"] = {"_target_": "gesture_lit.models.baseline.BaselineModule"}
+    state["hyper_parameters"] = dict(model.hparams)
+    state["state_dict"] = model.state_dict()
+    state.pop("gesture_lit_generation_only", None)
+    path = tmp_path / "baseline.ckpt"
+    torch.save(state, path)
+    return path
+
+
+def test_noise_settings_for_a_deterministic_model_are_warned_about(tmp_path, capsys):
+    checkpoint, wav = deterministic_checkpoint(tmp_path), tone_wav(tmp_path / "speech.wav")
+    common = [f"ckpt={checkpoint}", f"audio={wav}", "samples=1", "video=false"]
+    assert main([*common, f"out={tmp_path / 'a'}"]) == 0
+    assert "warning" not in capsys.readouterr().err
+    assert main([*common, f"out={tmp_path / 'b'}", "noise=variating", "noise.F=40"]) == 0
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "deterministic model (BaselineModule)" in line and "noise=variating noise.F=40" in line
+
+
+def test_noise_lengths_out_of_range_are_one_line(tmp_path, capsys):
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    for bad, key in (
+        ("noise.F=0", "noise.F"),
+        ("noise.F=-5", "noise.F"),
+        ("noise.p_repeat=2", "noise.p_repeat"),
+    ):
+        wav = tone_wav(tmp_path / "speech.wav")
+        out = tmp_path / "out"
+        assert main([f"ckpt={SHIPPED_CHECKPOINT}", f"audio={wav}", f"out={out}", "noise=variating", bad]) == 2
+        assert one_line_error(capsys).startswith(f"generate: {key} must be")
+        assert not out.exists()
+
+
+def test_a_run_that_reused_a_trained_model_generates_from_the_store(tmp_path, capsys):
+    """Such a run has no checkpoints/; its metrics.json names the store entry it evaluated."""
+    import json
+    import shutil
+
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    store = tmp_path / "log" / "trained" / "0123456789abcdef"
+    store.mkdir(parents=True)
+    shutil.copyfile(SHIPPED_CHECKPOINT, store / "model.ckpt")
+    run_folder = tmp_path / "log" / "runs" / "reusing"
+    run_folder.mkdir(parents=True)
+    (run_folder / "metrics.json").write_text(json.dumps({"checkpoint_source": f"reused {store}"}))
+    wav = tone_wav(tmp_path / "speech.wav")
+    out = tmp_path / "out"
+    arguments = [f"ckpt={run_folder}", f"audio={wav}", f"out={out}", "samples=1", "video=false"]
+    assert main(arguments) == 0
+    assert str(store / "model.ckpt") in capsys.readouterr().err
+    assert (out / "speech_sample0.bvh").is_file()
+    (run_folder / "metrics.json").write_text(json.dumps({"checkpoint_source": "trained"}))
+    assert main(arguments) == 2
+    assert "checkpoint not found" in capsys.readouterr().err
