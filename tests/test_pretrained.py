@@ -71,3 +71,20 @@ def test_ship_writes_a_generation_checkpoint_that_loads(tmp_path, shared_cache):
         assert np.array_equal(value.numpy(), full.state_dict()[key].numpy())
     assert checkpoint.stat().st_size < 0.6 * (run / "checkpoints" / "last.ckpt").stat().st_size
     assert json.loads(facts.read_text())["command"] == "python train.py experiment=tiny"
+
+
+def test_a_run_that_reused_a_trained_model_ships_the_store_entry(tmp_path, shared_cache):
+    store = tmp_path / "store"
+    overrides = ["experiment=tiny", "net.skeleton_output=true", f"paths.log_dir={store}"]
+    train(compose_config(overrides, tmp_path / "first", shared_cache))
+    run = tmp_path / "second"
+    metrics = train(compose_config(overrides + ["task_name=again"], run, shared_cache))
+    assert metrics["checkpoint_source"].startswith("reused") and not (run / "checkpoints").exists()
+    (run / ".hydra").mkdir(exist_ok=True)
+    (run / ".hydra" / "overrides.yaml").write_text("- experiment=tiny\n- task_name=again\n")
+    checkpoint, facts = ship(run, checkpoint=tmp_path / "m.ckpt", facts_path=tmp_path / "m.json")
+    (entry,) = store.glob("trained/*/model.ckpt")
+    stored, slim = load_model(entry), load_model(checkpoint)
+    generator = {k: v for k, v in slim.state_dict().items() if not k.startswith("discriminator.")}
+    assert all(np.array_equal(v.numpy(), stored.state_dict()[k].numpy()) for k, v in generator.items())
+    assert json.loads(facts.read_text())["command"] == "python train.py experiment=tiny"

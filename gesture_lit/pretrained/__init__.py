@@ -46,10 +46,20 @@ def ship(
     overrides = yaml.safe_load((run_folder / ".hydra" / "overrides.yaml").read_text()) or []
     if which is None:
         which = (metrics.get("evaluated_checkpoint") or {}).get("file", "last.ckpt").removesuffix(".ckpt")
-    write_generation_checkpoint(run_folder / "checkpoints" / f"{which}.ckpt", checkpoint)
+    source = run_folder / "checkpoints" / f"{which}.ckpt"
+    source_name = f"{which}.ckpt of {run_folder.name}"
+    if not source.is_file() and str(metrics.get("checkpoint_source", "")).startswith("reused "):
+        # The run reused a trained model: the store entry holds the checkpoint it evaluated.
+        store = Path(metrics["checkpoint_source"][len("reused ") :])
+        source, source_name = (
+            store / "model.ckpt",
+            f"the evaluated checkpoint of {Path(metrics.get('trained_in', store)).name}",
+        )
+    write_generation_checkpoint(source, checkpoint)
     facts = {
-        "command": " ".join(["python train.py", *overrides]),
-        "checkpoint": f"{which}.ckpt of {run_folder.name}",
+        # task_name only names the run folder: the command that trains the same model leaves it out.
+        "command": " ".join(["python train.py", *(o for o in overrides if not o.startswith("task_name="))]),
+        "checkpoint": source_name,
         **{k: metrics[k] for k in FACT_KEYS if k in metrics},
     }
     write_json_atomic(facts_path, facts)
