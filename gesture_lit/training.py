@@ -443,6 +443,9 @@ def train(cfg: DictConfig) -> dict:
                     "hparam/noise_spread": metrics["test"]["noise_spread"],
                 },
             )
+            # Flush and close: the test figures and the frame strip were added after training ended, and an
+            # event writer left open may drop what it still buffers when the process exits.
+            logger.finalize("success")
     _report(metrics, output_dir)
     return metrics
 
