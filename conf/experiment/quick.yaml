@@ -37,5 +37,7 @@ trainer:
 eval:
   checkpoint: best       # paper: last. The best dev KDE of the validations (every 100 iterations)
 baseline:
-  autoencoder_iterations: 100  # a third of trainer.max_steps, as before (300 of 900); not re-tuned here
+  # a third of trainer.max_steps, as before (300 of 900). Dev KDE at 300 iterations, seed 0: 100 -> -88,188,
+  # 60 -> -99,450, 30 -> -111,200; the speech encoder needs ~500 iterations of its own (README, "Learning curves").
+  autoencoder_iterations: 100
   max_train_frames: 256   # a 2048-window GRU step took 5.6 s on one core
