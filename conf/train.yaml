@@ -49,7 +49,7 @@ gan:
   lr_generator: ${gan.lr}   # G's own learning rate where it differs (two time scales; paper: the same)
   betas: [0.9, 0.999]   # Adam betas (paper: PyTorch's defaults)
   unroll_steps: 10      # k in Algorithm 1 (official code: 10)
-  unroll_style: paper   # paper | official (see gesture_lit/models/gan.py)
+  unroll_style: paper   # paper | official (what the released code computes) | same_batch (gesture_lit/models/gan.py)
   gradient_clip: null   # max grad norm of G and D; null: no clipping
   # Evaluate and generate with an exponential moving average of G's weights (this decay per G step); null
   # (paper) uses G's last weights. A GAN's last iterate oscillates; the average is steadier.

@@ -163,7 +163,7 @@ EVALUATION_ONLY_KEYS = (
 
 # Part of every training signature: bump it when a change to the training code changes what a given config
 # trains (stored models of the old code are then not reused).
-TRAINING_CODE_VERSION = 2
+TRAINING_CODE_VERSION = 3  # 3: unroll_style=official no longer restores D (issue 14)
 
 
 def training_signature(cfg: DictConfig) -> str:

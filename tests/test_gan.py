@@ -81,7 +81,7 @@ def same_state(a: dict, b: dict) -> bool:
     return all(torch.equal(a[k], b[k]) for k in a)
 
 
-@pytest.mark.parametrize("style", ["paper", "official"])
+@pytest.mark.parametrize("style", ["paper", "same_batch"])
 def test_unrolled_steps_are_discarded_after_the_generator_step(style):
     torch.manual_seed(0)
     model = tiny_gan(unroll_style=style)
@@ -97,7 +97,7 @@ def test_unrolled_steps_are_discarded_after_the_generator_step(style):
 
 
 def test_optimizer_state_restored_in_paper_style_only():
-    for style, expected_steps in (("paper", 1), ("official", 4)):
+    for style, expected_steps in (("paper", 1), ("same_batch", 4), ("official", 4)):
         torch.manual_seed(0)
         model = tiny_gan(unroll_style=style)
         trainer = fit_iterations(model, iterations=1)
@@ -128,6 +128,7 @@ def test_paper_style_draws_a_fresh_batch_for_each_unrolled_step():
     model = tiny_gan(unroll_steps=3, unroll_style="paper")
     assert model.batches_per_iteration == 4
     assert tiny_gan(unroll_steps=3, unroll_style="official").batches_per_iteration == 1
+    assert tiny_gan(unroll_steps=3, unroll_style="same_batch").batches_per_iteration == 1
 
 
 def test_generator_changes_and_uses_noise():
@@ -237,3 +238,22 @@ def test_a_standardising_discriminator_scores_the_standardised_poses():
         tiny_gan(discriminator_standardize=True)
     with pytest.raises(ValueError, match="9 values"):
         tiny_gan(discriminator_standardize=True, pose_statistics={"mean": [0.0] * 8, "std": [1.0] * 8})
+
+
+def test_the_official_schedule_keeps_all_1_plus_k_discriminator_steps_on_one_batch():
+    """The released code's D after one iteration is D after 1 + k plain steps on the first batch and its fakes
+    (its state_dict "backup" aliases the live tensors, so nothing is restored)."""
+    torch.manual_seed(0)
+    official = tiny_gan(unroll_style="official", unroll_steps=3)
+    plain = tiny_gan(unroll_steps=0)  # one D step (then one G step) per iteration
+    plain.load_state_dict(official.state_dict())
+    fakes = torch.rand(4, 12, 9, generator=torch.Generator().manual_seed(1)) * 2 - 1
+    for model in (official, plain):
+        model._fake = lambda batch: fakes  # the same fakes for every D step of both models
+    snapshots = record_discriminator(official)
+    fit_iterations(official, iterations=1)
+    fit_iterations(plain, iterations=4)
+    assert len(snapshots["after_d_steps"]) == 4
+    assert same_state(official.discriminator.state_dict(), plain.discriminator.state_dict())
+    assert same_state(official.discriminator.state_dict(), snapshots["after_d_steps"][-1])
+    assert not same_state(official.discriminator.state_dict(), snapshots["after_d_steps"][0])

@@ -21,9 +21,15 @@ Two options that are not in the paper (off in `experiment=paper`):
   the closest of `variety_samples` samples for its speech (the "variety loss" of Gupta et al., "Social GAN",
   CVPR 2018): a direct signal of what the real motion is, which does not average G's modes together.
 
-`unroll_style="official"` reproduces the authors' released code instead, which differs in two ways: every
-unrolled step reuses the first batch and its fake samples, and the optimizer state is not restored (Adam's
-moments keep the unrolled steps' updates).
+`unroll_style` says what happens to the unrolled steps:
+- "paper": as above (Algorithm 1): fresh batches and noise, D's parameters and optimizer state restored.
+- "official": what the authors' released code computes. It takes its backup as `D.state_dict()`, which holds
+  references to the live parameter tensors, not copies; the optimizer's in-place updates change the
+  "backup" too, so its later `load_state_dict` restores nothing. Every unrolled step reuses the first batch
+  and its fakes, and nothing is restored: D takes 1 + k lasting steps per G step, all on one batch.
+- "same_batch": the unrolled steps on the first batch and its fakes, D's parameters restored but not its
+  optimizer state (Adam's moments keep the unrolled updates): what this project called "official" before
+  the backup's aliasing was noticed; kept to compare against.
 
 Losses are per-frame binary cross-entropy on the discriminator's logits, padded frames masked out. Every
 optimizer step goes through `self.optimizers()`, so Lightning's `global_step` advances by
@@ -42,7 +48,7 @@ from gesture_lit.models.base import GestureModule
 from gesture_lit.models.networks import Discriminator, Generator, length_mask, masked_mean
 from gesture_lit.noise import make_noise
 
-UNROLL_STYLES = ("paper", "official")
+UNROLL_STYLES = ("paper", "official", "same_batch")
 
 
 class GanModule(GestureModule):
@@ -55,8 +61,9 @@ class GanModule(GestureModule):
         lr_generator, lr_discriminator: Adam learning rates (1e-4 both in the paper).
         betas: Adam (beta1, beta2).
         unroll_steps: extra discriminator steps per iteration whose result is discarded after G's step.
-        unroll_style: "paper" (fresh batch and noise per unrolled step, optimizer state restored) or
-            "official" (the authors' code: one batch and its fakes reused, optimizer state kept).
+        unroll_style: "paper" (fresh batch and noise per unrolled step, D and its optimizer state restored),
+            "official" (what the authors' code computes: 1 + k lasting D steps on one batch and its fakes) or
+            "same_batch" (one batch and its fakes, D's parameters restored, its optimizer state kept).
         gradient_clip: max gradient norm for both networks; None disables clipping.
         train_noise: noise kind during training ("repeat": one z per sequence, as in the paper).
         eval_noise: noise kind for validation and generation ("variating" is Algorithm 2, the Proposed rows).
@@ -286,22 +293,25 @@ class GanModule(GestureModule):
             after_real, after_fake = self._score_real_and_fake(first, stats["fake"]).chunk(2)
 
         unroll_steps = self.hparams.unroll_steps
+        style = self.hparams.unroll_style
+        saved_parameters = saved_optimizer = None
         if unroll_steps:
-            paper_style = self.hparams.unroll_style == "paper"
-            saved_parameters = copy.deepcopy(self.discriminator.state_dict())
-            saved_optimizer = copy.deepcopy(opt_d.optimizer.state_dict()) if paper_style else None
+            if style != "official":  # the released code's backup aliases the live tensors: nothing to restore
+                saved_parameters = copy.deepcopy(self.discriminator.state_dict())
+            if style == "paper":
+                saved_optimizer = copy.deepcopy(opt_d.optimizer.state_dict())
             for step in range(1, unroll_steps + 1):
-                if paper_style:
+                if style == "paper":
                     self._discriminator_step(batches[step], opt_d)
                 else:
                     self._discriminator_step(first, opt_d, fake=stats["fake"])
         self.check_finite(d_loss_real=stats["d_loss_real"], d_loss_fake=stats["d_loss_fake"])
         g_stats = self._generator_step(first, opt_g)
         self.check_finite(g_loss=g_stats["g_loss"])
-        if unroll_steps:
+        if saved_parameters is not None:
             self.discriminator.load_state_dict(saved_parameters)
-            if saved_optimizer is not None:
-                opt_d.optimizer.load_state_dict(saved_optimizer)
+        if saved_optimizer is not None:
+            opt_d.optimizer.load_state_dict(saved_optimizer)
 
         mask = stats["mask"]
         logged = {
