@@ -53,24 +53,28 @@ def main(cfg: DictConfig) -> float:
     return metrics.get("test", {}).get("kde_mean", float("nan"))
 
 
+def underlying(error: BaseException) -> BaseException:
+    """The error itself, or, for one raised inside Hydra's instantiate, its cause."""
+    from hydra.errors import InstantiationException
+
+    if isinstance(error, InstantiationException) and error.__cause__ is not None:
+        return error.__cause__
+    return error
+
+
 def is_bad_input(error: BaseException) -> bool:
     """Errors that report bad input (a file, a config key or value) in their message, not a bug: ValueError
     (the data, config and checkpoint checks raise it or a subclass), a missing file, an OmegaConf error, or
     any of these raised inside Hydra's instantiate."""
-    from hydra.errors import InstantiationException
     from omegaconf.errors import OmegaConfBaseException
 
-    if isinstance(error, InstantiationException) and error.__cause__ is not None:
-        error = error.__cause__
-    return isinstance(error, (ValueError, FileNotFoundError, NotADirectoryError, OmegaConfBaseException))
+    bad = (ValueError, FileNotFoundError, NotADirectoryError, OmegaConfBaseException)
+    return isinstance(underlying(error), bad)
 
 
 def one_line(error: BaseException) -> str:
     """`Type: message` of the error (of its cause, for one raised inside instantiate) on one line."""
-    from hydra.errors import InstantiationException
-
-    if isinstance(error, InstantiationException) and error.__cause__ is not None:
-        error = error.__cause__
+    error = underlying(error)
     return " ".join(f"{type(error).__name__}: {error}".split())
 
 

@@ -91,19 +91,19 @@ def reused_model(run: Path) -> Path | None:
     None where it records no such entry."""
     import json
 
+    from gesture_lit.checkpoint import reused_store_checkpoint
+
     try:
-        source = json.loads((run / "metrics.json").read_text()).get("checkpoint_source", "")
-    except (OSError, ValueError, AttributeError):
+        stored = reused_store_checkpoint(json.loads((run / "metrics.json").read_text()))
+    except (OSError, ValueError):
         return None
-    if not isinstance(source, str) or not source.startswith("reused "):
-        return None
-    store = Path(source[len("reused ") :])
-    print(
-        f"generate: {run} reused a trained model; using its store entry {store / 'model.ckpt'} (the "
-        "checkpoint that run evaluated)",
-        file=sys.stderr,
-    )
-    return store / "model.ckpt"
+    if stored is not None:
+        print(
+            f"generate: {run} reused a trained model; using its store entry {stored} (the checkpoint that run "
+            "evaluated)",
+            file=sys.stderr,
+        )
+    return stored
 
 
 def load_run(checkpoint: Path, noise: str | None = None, chunk_frames: int | None = None, p_repeat=None):
@@ -182,21 +182,23 @@ def want_video(value: str | None) -> bool:
     """The `video` option: true / false, or None (not given): whether the video writer is installed."""
     from gesture_lit.render import video_writer_available
 
+    available = video_writer_available()
     if value is None:
-        if not video_writer_available():
+        if not available:
             print(
                 "generate: no .mp4 videos: the video writer is not installed (pip install 'gesture-lit[video]'; "
                 "video=false skips this note)",
                 file=sys.stderr,
             )
-        return video_writer_available()
+        return available
     if value.lower() not in ("1", "true", "yes", "0", "false", "no"):
         raise GenerateError(f"video must be true or false, got {value!r}")
-    if value.lower() in ("1", "true", "yes") and not video_writer_available():
+    wanted = value.lower() in ("1", "true", "yes")
+    if wanted and not available:
         raise GenerateError(
             "video=true needs the video writer: pip install 'gesture-lit[video]' (imageio-ffmpeg), or video=false"
         )
-    return value.lower() in ("1", "true", "yes")
+    return wanted
 
 
 def output_folder(value: str | None, wav: Path) -> Path:

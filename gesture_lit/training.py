@@ -25,8 +25,14 @@ import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from gesture_lit.atomic import copy_file_atomic, write_json_atomic
-from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, CheckpointError, load_model, read_checkpoint
+from gesture_lit.atomic import atomic_open, copy_file_atomic, write_json_atomic
+from gesture_lit.checkpoint import (
+    EVALUATION_MODEL_KEYS,
+    REUSED_PREFIX,
+    CheckpointError,
+    load_model,
+    read_checkpoint,
+)
 from gesture_lit.eval.evaluate import (
     evaluate_model,
     ground_truth_kde,
@@ -343,7 +349,7 @@ def fit_or_reuse(cfg: DictConfig, datamodule, output_dir: Path):
                 log.warning("trained-model store: %s; %s, training again", error, where)
             else:
                 log.info("reusing the model trained in %s (same training settings)", facts["trained_in"])
-                return model, None, {**facts, "checkpoint_source": f"reused {store}"}
+                return model, None, {**facts, "checkpoint_source": f"{REUSED_PREFIX}{store}"}
         model, trainer, facts = fit(cfg, datamodule, output_dir)
         store.mkdir(parents=True, exist_ok=True)
         copy_file_atomic(
@@ -476,10 +482,8 @@ def log_clip(samples: dict, real: list, datamodule, trainer, label: str, folder:
         strips = [draw(real[0], title="real")]
         strips += [draw(samples[seed][0], title=f"{label}, seed {seed}") for seed in list(samples)[:2]]
         image = np.concatenate(strips, axis=0)
-        folder.mkdir(parents=True, exist_ok=True)
-        tmp = folder / f".generated_vs_real.{os.getpid()}.png"
-        imsave(tmp, np.ascontiguousarray(image), format="png")
-        os.replace(tmp, folder / "generated_vs_real.png")
+        with atomic_open(folder / "generated_vs_real.png", "wb") as handle:
+            imsave(handle, np.ascontiguousarray(image), format="png")
     except (ValueError, OSError) as error:
         log.warning("no frame strip for this run: %s", error)
         return

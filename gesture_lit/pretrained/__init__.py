@@ -35,7 +35,7 @@ def ship(
     import yaml
 
     from gesture_lit.atomic import write_json_atomic
-    from gesture_lit.checkpoint import write_generation_checkpoint
+    from gesture_lit.checkpoint import reused_store_checkpoint, write_generation_checkpoint
 
     run_folder = Path(run_folder)
     metrics = json.loads((run_folder / "metrics.json").read_text())
@@ -48,13 +48,10 @@ def ship(
         which = (metrics.get("evaluated_checkpoint") or {}).get("file", "last.ckpt").removesuffix(".ckpt")
     source = run_folder / "checkpoints" / f"{which}.ckpt"
     source_name = f"{which}.ckpt of {run_folder.name}"
-    if not source.is_file() and str(metrics.get("checkpoint_source", "")).startswith("reused "):
-        # The run reused a trained model: the store entry holds the checkpoint it evaluated.
-        store = Path(metrics["checkpoint_source"][len("reused ") :])
-        source, source_name = (
-            store / "model.ckpt",
-            f"the evaluated checkpoint of {Path(metrics.get('trained_in', store)).name}",
-        )
+    stored = reused_store_checkpoint(metrics)
+    if not source.is_file() and stored is not None:  # the store entry holds the checkpoint the run evaluated
+        trained_in = Path(metrics.get("trained_in", stored.parent)).name
+        source, source_name = stored, f"the evaluated checkpoint of {trained_in}"
     write_generation_checkpoint(source, checkpoint)
     facts = {
         # task_name only names the run folder: the command that trains the same model leaves it out.
