@@ -97,7 +97,7 @@ def test_unrolled_steps_are_discarded_after_the_generator_step(style):
 
 
 def test_optimizer_state_restored_in_paper_style_only():
-    for style, expected_steps in (("paper", 1), ("same_batch", 4), ("official", 4)):
+    for style, expected_steps in (("paper", 1), ("same_batch", 4), ("official", 4), ("kept", 4)):
         torch.manual_seed(0)
         model = tiny_gan(unroll_style=style)
         trainer = fit_iterations(model, iterations=1)
@@ -129,6 +129,26 @@ def test_paper_style_draws_a_fresh_batch_for_each_unrolled_step():
     assert model.batches_per_iteration == 4
     assert tiny_gan(unroll_steps=3, unroll_style="official").batches_per_iteration == 1
     assert tiny_gan(unroll_steps=3, unroll_style="same_batch").batches_per_iteration == 1
+    assert tiny_gan(unroll_steps=3, unroll_style="kept").batches_per_iteration == 4
+
+
+def test_kept_style_keeps_every_discriminator_step_on_fresh_batches():
+    """unroll_style=kept: the paper's 1 + k D steps on k + 1 batches, none undone (a CGAN with more D steps)."""
+    torch.manual_seed(0)
+    model = tiny_gan(unroll_style="kept", unroll_steps=3)
+    snapshots = record_discriminator(model)
+    seen, recording_step = [], model._discriminator_step
+
+    def seeing_step(batch, *args, **kwargs):
+        seen.append(batch["motion"].clone())
+        return recording_step(batch, *args, **kwargs)
+
+    model._discriminator_step = seeing_step
+    fit_iterations(model, iterations=1)
+    assert len(snapshots["after_d_steps"]) == 4
+    assert same_state(model.discriminator.state_dict(), snapshots["after_d_steps"][-1])
+    assert not same_state(model.discriminator.state_dict(), snapshots["after_d_steps"][0])
+    assert len(seen) == 4 and not any(torch.equal(seen[0], other) for other in seen[1:])
 
 
 def test_generator_changes_and_uses_noise():

@@ -30,6 +30,9 @@ Two options that are not in the paper (off in `experiment=paper`):
 - "same_batch": the unrolled steps on the first batch and its fakes, D's parameters restored but not its
   optimizer state (Adam's moments keep the unrolled updates): what this project called "official" before
   the backup's aliasing was noticed; kept to compare against.
+- "kept": the paper's data flow (fresh batches and noise) with nothing restored: a plain CGAN that takes
+  1 + k D steps per G step. Against "paper" it separates unrolling from merely training D more (Table 1's
+  ablation row "CGAN (k D steps kept)").
 
 Losses are per-frame binary cross-entropy on the discriminator's logits, padded frames masked out. Every
 optimizer step goes through `self.optimizers()`, so Lightning's `global_step` advances by
@@ -48,7 +51,11 @@ from gesture_lit.models.base import GestureModule
 from gesture_lit.models.networks import Discriminator, Generator, length_mask, masked_mean
 from gesture_lit.noise import make_noise
 
-UNROLL_STYLES = ("paper", "official", "same_batch")
+UNROLL_STYLES = ("paper", "official", "same_batch", "kept")
+# styles whose unrolled steps draw fresh batches (the others reuse the first batch and its fakes)
+FRESH_BATCH_STYLES = ("paper", "kept")
+# styles that restore D's parameters after G's step
+RESTORING_STYLES = ("paper", "same_batch")
 
 
 class GanModule(GestureModule):
@@ -63,7 +70,8 @@ class GanModule(GestureModule):
         unroll_steps: extra discriminator steps per iteration whose result is discarded after G's step.
         unroll_style: "paper" (fresh batch and noise per unrolled step, D and its optimizer state restored),
             "official" (what the authors' code computes: 1 + k lasting D steps on one batch and its fakes) or
-            "same_batch" (one batch and its fakes, D's parameters restored, its optimizer state kept).
+            "same_batch" (one batch and its fakes, D's parameters restored, its optimizer state kept) or
+            "kept" (fresh batches and noise, nothing restored: 1 + k lasting D steps per G step).
         gradient_clip: max gradient norm for both networks; None disables clipping.
         train_noise: noise kind during training ("repeat": one z per sequence, as in the paper).
         eval_noise: noise kind for validation and generation ("variating" is Algorithm 2, the Proposed rows).
@@ -154,7 +162,7 @@ class GanModule(GestureModule):
             pose_statistics=pose_statistics if discriminator_standardize else None,
         )
         self.steps_per_iteration = unroll_steps + 2
-        self.batches_per_iteration = unroll_steps + 1 if unroll_style == "paper" else 1
+        self.batches_per_iteration = unroll_steps + 1 if unroll_style in FRESH_BATCH_STYLES else 1
 
     def configure_optimizers(self):
         hp = self.hparams
@@ -296,12 +304,14 @@ class GanModule(GestureModule):
         style = self.hparams.unroll_style
         saved_parameters = saved_optimizer = None
         if unroll_steps:
-            if style != "official":  # the released code's backup aliases the live tensors: nothing to restore
+            if (
+                style in RESTORING_STYLES
+            ):  # (the released code's backup aliases the live tensors: official keeps)
                 saved_parameters = copy.deepcopy(self.discriminator.state_dict())
             if style == "paper":
                 saved_optimizer = copy.deepcopy(opt_d.optimizer.state_dict())
             for step in range(1, unroll_steps + 1):
-                if style == "paper":
+                if style in FRESH_BATCH_STYLES:
                     self._discriminator_step(batches[step], opt_d)
                 else:
                     self._discriminator_step(first, opt_d, fake=stats["fake"])
