@@ -36,9 +36,11 @@ from gesture_lit.checkpoint import (
 from gesture_lit.eval.evaluate import (
     evaluate_model,
     ground_truth_kde,
+    reference_bandwidth,
     reference_scores,
     speed_histogram_figures,
 )
+from gesture_lit.eval.table import KEPT_D_STEPS_ROW, OFFICIAL_SCHEDULE_ROW, VARIATING_TRAINING_ROW
 from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.base import TrainingDiverged
 from gesture_lit.skeleton import links
@@ -175,6 +177,13 @@ TRAINING_CODE_VERSION = 3  # 3: unroll_style=official no longer restores D (issu
 def training_signature(cfg: DictConfig) -> str:
     """A digest of everything that determines the trained weights (data, model, training, seed, code version)."""
     tree = OmegaConf.to_container(cfg, resolve=True)
+    model = tree.get("model") or {}
+    # Trained with Algorithm 2's noise, its chunk length and repeat probability shape the weights.
+    trained_with = (
+        {k: model.get(k) for k in ("chunk_frames", "p_repeat")}
+        if model.get("train_noise") == "variating"
+        else {}
+    )
     for dotted in EVALUATION_ONLY_KEYS:
         *parents, leaf = dotted.split(".")
         node = tree
@@ -183,6 +192,8 @@ def training_signature(cfg: DictConfig) -> str:
         if isinstance(node, dict):
             node.pop(leaf, None)
     tree.get("data", {}).pop("cache_dir", None)  # where features are cached does not change them
+    if trained_with:
+        tree["training_noise"] = trained_with
     tree["training_code_version"] = TRAINING_CODE_VERSION
     tree["evaluated_checkpoint"] = cfg.get("eval", {}).get("checkpoint", "last")  # what the store keeps
     return hashlib.sha256(json.dumps(tree, sort_keys=True, default=str).encode()).hexdigest()[:16]
@@ -202,12 +213,21 @@ def file_lock(path: Path):
 
 
 def table_row(cfg: DictConfig, model) -> str:
-    """The Table 1 row a run scores: Baseline, CGAN*, Unrolled-CGAN*, Proposed (F=..)** (or CGAN (F=..)**)."""
+    """The Table 1 row a run scores: Baseline, CGAN*, Unrolled-CGAN*, Proposed (F=..)** (or CGAN (F=..)**),
+    or an ablation row (`gesture_lit.eval.table`): unroll_style=kept is "CGAN (k D steps kept)",
+    unroll_style=official "Unrolled-CGAN (official schedule)", and the proposed model trained with variating
+    noise "Proposed (F=.., trained with variating noise)"."""
     if not model.is_generative:
         return "Baseline"
-    unrolled = model.hparams.unroll_steps > 0
-    if model.hparams.eval_noise == "variating":
-        return f"{'Proposed' if unrolled else 'CGAN'} (F={model.hparams.chunk_frames})**"
+    hparams = model.hparams
+    unrolled = hparams.unroll_steps > 0
+    if unrolled and hparams.unroll_style in ("kept", "official"):
+        name = KEPT_D_STEPS_ROW if hparams.unroll_style == "kept" else OFFICIAL_SCHEDULE_ROW
+        return name if hparams.eval_noise == "repeat" else f"{name} (F={hparams.chunk_frames})**"
+    if hparams.eval_noise == "variating":
+        if unrolled and hparams.train_noise == "variating":
+            return VARIATING_TRAINING_ROW.format(F=hparams.chunk_frames)
+        return f"{'Proposed' if unrolled else 'CGAN'} (F={hparams.chunk_frames})**"
     return "Unrolled-CGAN*" if unrolled else "CGAN*"
 
 
@@ -412,6 +432,8 @@ def train(cfg: DictConfig) -> dict:
     if trainer is not None and not trainer.is_global_zero:  # data-parallel: one process evaluates and writes
         return {}
 
+    seeds = list(cfg.eval.seeds)
+    bandwidth = reference_bandwidth(datamodule, "test", seeds)  # every row is also scored at this one
     metrics = {
         "status": "ok",
         "problems": [],
@@ -419,9 +441,9 @@ def train(cfg: DictConfig) -> dict:
         "model": cfg.model._target_.rsplit(".", 1)[-1],
         "seed": int(cfg.seed),
         **facts,
-        "test": evaluate_model(model, datamodule, "test", list(cfg.eval.seeds)),
-        "ground_truth": ground_truth_kde(datamodule, "test"),
-        "references": reference_scores(datamodule, "test", list(cfg.eval.seeds))
+        "test": evaluate_model(model, datamodule, "test", seeds, bandwidth),
+        "ground_truth": ground_truth_kde(datamodule, "test", bandwidth),
+        "references": reference_scores(datamodule, "test", seeds, bandwidth)
         if cfg.eval.get("references")
         else {},
         "checkpoints": sorted(str(p) for p in (output_dir / "checkpoints").glob("*.ckpt")),

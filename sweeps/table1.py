@@ -128,9 +128,10 @@ def main(argv: list[str] | None = None) -> int:
                 flush=True,
             )
 
-    rows = table_rows(collect_jobs(*(d for _, d, _ in commands)))
-    markdown_path, csv_path = write_table(rows, out_dir)
-    print(format_markdown(rows))
+    jobs = collect_jobs(*(d for _, d, _ in commands))
+    rows = table_rows(jobs)
+    markdown_path, csv_path = write_table(rows, out_dir, jobs)
+    print(format_markdown(rows, jobs))
     print(f"[table1] wrote {markdown_path} and {csv_path}")
     print(f"[table1] total wall time {time.time() - started:.0f} s")
     return 0

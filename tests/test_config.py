@@ -23,3 +23,43 @@ def test_model_options_reach_the_model_config(tmp_path):
     )
     assert cfg.model.skeleton_output is True and cfg.model.ema_decay == 0.99
     assert cfg.model.variety_weight == 2 and cfg.model.lr_generator == 3e-4
+
+
+def test_the_chunk_length_is_part_of_the_training_signature_only_when_training_uses_it(tmp_path):
+    from gesture_lit.training import training_signature
+
+    def signature(*overrides):
+        return training_signature(compose_config(list(overrides), tmp_path, tmp_path / "cache"))
+
+    # generating with other chunk lengths reuses one trained model ...
+    assert signature("noise.F=20") == signature("noise.F=40")
+    # ... but a model trained with variating noise is another model for each F
+    assert signature("model.train_noise=variating", "noise.F=20") != signature(
+        "model.train_noise=variating", "noise.F=40"
+    )
+    assert signature("model.train_noise=variating") != signature("noise.F=40")
+
+
+def test_ablation_runs_name_their_table_rows(tmp_path):
+    from types import SimpleNamespace
+
+    from gesture_lit.training import table_row
+
+    def row(**hparams):
+        defaults = dict(
+            unroll_steps=5, unroll_style="paper", eval_noise="repeat", train_noise="repeat", chunk_frames=40
+        )
+        return table_row(
+            None, SimpleNamespace(is_generative=True, hparams=SimpleNamespace(**(defaults | hparams)))
+        )
+
+    assert row() == "Unrolled-CGAN*"
+    assert row(unroll_steps=0) == "CGAN*"
+    assert row(unroll_style="kept") == "CGAN (k D steps kept)"
+    assert row(unroll_style="official") == "Unrolled-CGAN (official schedule)"
+    assert row(eval_noise="variating") == "Proposed (F=40)**"
+    assert (
+        row(eval_noise="variating", train_noise="variating")
+        == "Proposed (F=40, trained with variating noise)"
+    )
+    assert row(unroll_steps=0, unroll_style="kept") == "CGAN*"  # k = 0: no D steps to keep

@@ -381,3 +381,73 @@ def test_a_metrics_file_that_is_not_an_object_marks_its_job_missing(tmp_path, co
         rows["Baseline"]["status"].startswith("missing") and "not a JSON object" in rows["Baseline"]["status"]
     )
     assert rows["CGAN*"]["kde_mean"] == -100.0
+
+
+def paired_sweep(tmp_path, unrolled, cgan, cgan_failed_seed=None):
+    """Jobs of Unrolled-CGAN* and CGAN* for seeds 0..n-1 with the given test KDEs (and a fixed-bandwidth KDE
+    of KDE + 1); the CGAN* job of `cgan_failed_seed` failed before scoring."""
+    for seed, (a, b) in enumerate(zip(unrolled, cgan)):
+        fixed = {"kde_fixed_bandwidth": {"bandwidth": 0.5, "mean": a + 1}}
+        metrics = metrics_for("Unrolled-CGAN*", a, seed=seed)
+        metrics["test"] |= fixed
+        write_job(tmp_path, 2 * seed, ["model=unrolled_cgan", f"seed={seed}"], metrics)
+        if seed == cgan_failed_seed:
+            failed = {
+                "status": "failed",
+                "problems": [],
+                "error": "RuntimeError: boom",
+                "row": "CGAN*",
+                "seed": seed,
+            }
+            write_job(tmp_path, 2 * seed + 1, ["model=cgan", f"seed={seed}"], failed)
+        else:
+            metrics = metrics_for("CGAN*", b, seed=seed)
+            metrics["test"] |= {"kde_fixed_bandwidth": {"bandwidth": 0.5, "mean": b + 1}}
+            write_job(tmp_path, 2 * seed + 1, ["model=cgan", f"seed={seed}"], metrics)
+    return collect_jobs(tmp_path)
+
+
+def test_paired_differences_have_the_known_mean_se_and_sign_agreement(tmp_path):
+    # differences 10, 20, 30, 40, -5: mean 19, SE = sqrt(1220 / 4) / sqrt(5) = sqrt(61), 4 of 5 agree
+    jobs = paired_sweep(tmp_path, [-90, -80, -70, -60, -105], [-100, -100, -100, -100, -100])
+    found = {
+        d.measure: d
+        for d in table.paired_differences(jobs)
+        if (d.row, d.other) == ("Unrolled-CGAN*", "CGAN*")
+    }
+    kde = found["KDE"]
+    assert kde.seeds == [0, 1, 2, 3, 4] and kde.differences == [10, 20, 30, 40, -5]
+    assert kde.mean == pytest.approx(19.0)
+    assert kde.se == pytest.approx(61**0.5)
+    assert kde.agree == 4
+    assert kde.verdict == "Unrolled-CGAN* better"  # 19 > 2 x 7.81 and 4 of 5 agree
+    assert found["KDE, fixed bandwidth"].mean == pytest.approx(19.0)
+    assert "phrase agreement" not in found  # no job has it: not a row of the section
+    markdown = format_markdown(table_rows(jobs), jobs)
+    assert "## Paired differences" in markdown
+    assert "| Unrolled-CGAN* - CGAN* | KDE | +19 | 7.81 | 4 of 5 |" in markdown
+    assert "fixed bandwidth): every row scored at one bandwidth, 0.5" in markdown
+
+
+@pytest.mark.parametrize(
+    "unrolled, agree",
+    [
+        ([-70, -70, -70, -101, -101], 3),  # mean 17.6 > 2 SE (2 x 7.59), but only 3 of 5 seeds agree
+        ([-99, -99, -99, -99, 0], 5),  # all 5 agree, but mean 20.8 < 2 SE (2 x 19.8)
+    ],
+)
+def test_a_difference_within_2_se_or_with_seeds_disagreeing_is_not_resolved(tmp_path, unrolled, agree):
+    jobs = paired_sweep(tmp_path, unrolled, [-100] * 5)
+    kde = next(d for d in table.paired_differences(jobs) if d.measure == "KDE" and d.other == "CGAN*")
+    assert kde.agree == agree
+    assert kde.verdict == "not resolved at this budget"
+
+
+def test_a_failed_seed_is_left_out_of_the_paired_differences_and_said(tmp_path):
+    jobs = paired_sweep(tmp_path, [-90, -80, -70], [-100, -100, -100], cgan_failed_seed=1)
+    kde = next(d for d in table.paired_differences(jobs) if d.measure == "KDE" and d.other == "CGAN*")
+    assert kde.seeds == [0, 2] and kde.differences == [10, 30]
+    assert kde.left_out == ["seed 1: CGAN* failed (RuntimeError: boom)"]
+    markdown = format_markdown(table_rows(jobs), jobs)
+    assert "Unrolled-CGAN* - CGAN* (KDE), seed 1: CGAN* failed (RuntimeError: boom)" in markdown
+    assert "| Unrolled-CGAN* - CGAN* | KDE | +20 | 10 | 2 of 2 | 0: +10, 2: +30 |" in markdown

@@ -177,7 +177,8 @@ def test_eval_checkpoint_best_evaluates_the_best_dev_checkpoint(tmp_path, shared
     from conftest import compose_config
 
     from gesture_lit.checkpoint import load_model
-    from gesture_lit.eval.evaluate import evaluate_model
+    from gesture_lit.eval.evaluate import evaluate_model, reference_bandwidth
+    from gesture_lit.eval.kde import kde_log_density
     from gesture_lit.training import build_datamodule, train
 
     cfg = compose_config(
@@ -189,8 +190,19 @@ def test_eval_checkpoint_best_evaluates_the_best_dev_checkpoint(tmp_path, shared
     assert metrics["evaluated_checkpoint"]["file"] == "best.ckpt"
     assert metrics["evaluated_checkpoint"]["iteration"] in (2, 4, 6)
     best = load_model(tmp_path / "checkpoints" / "best.ckpt")
-    again = evaluate_model(best, build_datamodule(cfg), "test", list(cfg.eval.seeds))
+    datamodule = build_datamodule(cfg)
+    again = evaluate_model(best, datamodule, "test", list(cfg.eval.seeds))
     assert again["kde_mean"] == pytest.approx(metrics["test"]["kde_mean"])
+    # every row is also scored at one bandwidth, the one chosen for real motion that is not the test's
+    fixed = metrics["test"]["kde_fixed_bandwidth"]
+    assert fixed["bandwidth"] == reference_bandwidth(datamodule, "test", list(cfg.eval.seeds))
+    assert metrics["ground_truth"]["kde_fixed_bandwidth"]["bandwidth"] == fixed["bandwidth"]
+    real = np.concatenate(again["_real"])
+    by_hand = [
+        kde_log_density(np.concatenate(again["_samples"][s]), real, fixed["bandwidth"]).mean()
+        for s in cfg.eval.seeds
+    ]
+    assert fixed["per_seed"] == pytest.approx(by_hand) and fixed["mean"] == pytest.approx(np.mean(by_hand))
     with pytest.raises(ValueError, match="eval.checkpoint"):
         from gesture_lit.training import select_checkpoint
 

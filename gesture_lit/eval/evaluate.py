@@ -19,7 +19,7 @@ import numpy as np
 import torch
 
 from gesture_lit.data.synthetic import classify_phrase_modes, phrase_intervals, sample_motion
-from gesture_lit.eval.kde import average_scores, kde_log_likelihood
+from gesture_lit.eval.kde import average_scores, kde_log_density, kde_log_likelihood, select_bandwidth
 from gesture_lit.eval.motion import (
     JOINT_GROUPS,
     diversity,
@@ -133,12 +133,19 @@ def _split_loader(datamodule, split: str):
 
 
 def score_samples(
-    samples: dict[int, list[np.ndarray]], real: list[np.ndarray], datamodule, split: str
+    samples: dict[int, list[np.ndarray]],
+    real: list[np.ndarray],
+    datamodule,
+    split: str,
+    fixed_bandwidth: float | None = None,
 ) -> dict:
     """Score motions against the split's real ones (see the module docstring).
 
     samples: generation seed -> one (T_i, D) motion per utterance of the split, in loader order, file units.
     real: the split's real motions in the same order.
+    fixed_bandwidth: also score the KDE at this one bandwidth (file units; `reference_bandwidth`), as
+        "kde_fixed_bandwidth": {"bandwidth", "mean", "per_seed"}, so that no step of the bandwidth grid
+        (~8 nats in 33-D) decides a comparison between rows.
     Returns a JSON-ready dict: distances in file units (per value; bone errors per link), log-likelihoods in
     nats per frame.
     """
@@ -169,12 +176,28 @@ def score_samples(
     if len(seeds) > 1:
         second = np.concatenate(samples[seeds[1]])
         result["noise_spread"] = float(np.mean(np.abs(first - second)))
+    if fixed_bandwidth is not None:
+        per_seed = [
+            float(kde_log_density(np.concatenate(samples[s]), real_frames, fixed_bandwidth).mean())
+            for s in seeds
+        ]
+        result["kde_fixed_bandwidth"] = {
+            "bandwidth": float(fixed_bandwidth),
+            "mean": float(np.mean(per_seed)),
+            "per_seed": per_seed,
+        }
     result["motion"] = motion_measures(samples, real, datamodule, split)
     return result
 
 
-def evaluate_model(model, datamodule, split: str = "test", seeds: Sequence[int] = (0, 1, 2, 3, 4)) -> dict:
-    """`score_samples` of the model's motions for each generation seed.
+def evaluate_model(
+    model,
+    datamodule,
+    split: str = "test",
+    seeds: Sequence[int] = (0, 1, 2, 3, 4),
+    fixed_bandwidth: float | None = None,
+) -> dict:
+    """`score_samples` of the model's motions for each generation seed (and at `fixed_bandwidth`).
 
     Returns its dict and, under the keys "_samples" and "_real", the generated motions of each seed and the
     real ones (removed before writing).
@@ -185,7 +208,7 @@ def evaluate_model(model, datamodule, split: str = "test", seeds: Sequence[int] 
     unscale = datamodule.unscale_motion
     real = real_split(loader, unscale)
     samples = {seed: generate_split(model, loader, seed, unscale) for seed in seeds}
-    result = score_samples(samples, real, datamodule, split)
+    result = score_samples(samples, real, datamodule, split, fixed_bandwidth)
     result["_samples"] = samples
     result["_real"] = real
     return result
@@ -230,7 +253,12 @@ def mismatched_motions(datamodule, seed: int, lengths: Sequence[int]) -> list[np
     return motions
 
 
-def reference_scores(datamodule, split: str = "test", seeds: Sequence[int] = (0, 1, 2, 3, 4)) -> dict:
+def reference_scores(
+    datamodule,
+    split: str = "test",
+    seeds: Sequence[int] = (0, 1, 2, 3, 4),
+    fixed_bandwidth: float | None = None,
+) -> dict:
     """`score_samples` of the references that bracket a model: "true_sampler" (the corpus's own generator,
     the achievable ceiling; embedded corpus only) and "mismatched_real_motion" (real motion that ignores the
     speech: what the pooled-frame KDE alone cannot tell from a good model)."""
@@ -239,15 +267,37 @@ def reference_scores(datamodule, split: str = "test", seeds: Sequence[int] = (0,
     references = {}
     true = {seed: true_sampler_motions(datamodule, split, seed, lengths) for seed in seeds}
     if all(m is not None for m in true.values()):
-        references["true_sampler"] = score_samples(true, real, datamodule, split)
+        references["true_sampler"] = score_samples(true, real, datamodule, split, fixed_bandwidth)
     mismatched = {seed: mismatched_motions(datamodule, seed, lengths) for seed in seeds}
-    references["mismatched_real_motion"] = score_samples(mismatched, real, datamodule, split)
+    references["mismatched_real_motion"] = score_samples(mismatched, real, datamodule, split, fixed_bandwidth)
     return references
 
 
-def ground_truth_kde(datamodule, split: str = "test") -> dict:
-    """The Ground Truth row: the KDE fit on the real frames themselves, scoring them."""
+def reference_bandwidth(datamodule, split: str = "test", seeds: Sequence[int] = (0, 1, 2, 3, 4)) -> float:
+    """The one bandwidth every row is also scored at (file units): the median of the bandwidths the paper's
+    cross-validation picks for real motion of the split's lengths that is not the split's own
+    (`mismatched_motions`, one draw per seed). It depends on the corpus and the seeds only, never on a model,
+    and is what a model whose poses were exactly real would be scored with."""
+    real = real_split(_split_loader(datamodule, split), datamodule.unscale_motion)
+    lengths = [len(m) for m in real]
+    chosen = [
+        select_bandwidth(np.concatenate(mismatched_motions(datamodule, seed, lengths)))[0] for seed in seeds
+    ]
+    return float(np.median(chosen))
+
+
+def ground_truth_kde(datamodule, split: str = "test", fixed_bandwidth: float | None = None) -> dict:
+    """The Ground Truth row: the KDE fit on the real frames themselves, scoring them (and at
+    `fixed_bandwidth`, as "kde_fixed_bandwidth": {"bandwidth", "mean"})."""
     real = real_split(_split_loader(datamodule, split), datamodule.unscale_motion)
     frames = np.concatenate(real)
     score = kde_log_likelihood(frames, frames, n_sequences=len(real))
-    return {"kde_mean": float(score.mean), "kde_se": float(score.se), "kde_bandwidth": float(score.bandwidth)}
+    result = {
+        "kde_mean": float(score.mean),
+        "kde_se": float(score.se),
+        "kde_bandwidth": float(score.bandwidth),
+    }
+    if fixed_bandwidth is not None:
+        mean = float(kde_log_density(frames, frames, fixed_bandwidth).mean())
+        result["kde_fixed_bandwidth"] = {"bandwidth": float(fixed_bandwidth), "mean": mean}
+    return result

@@ -68,6 +68,7 @@ MOTION_COLUMNS = {
     "mode_tv": ("motion", "mode_tv"),
     "phrase_agreement": ("motion", "speech_timing", "phrase_agreement"),
     "beat_error_s": ("motion", "speech_timing", "beat_error_s"),
+    "kde_fixed": ("kde_fixed_bandwidth", "mean"),
 }
 BASE_COLUMNS = ["row", "kde_mean", "kde_se", "paper", "n_jobs", "noise_spread"]
 
@@ -87,8 +88,37 @@ MARKDOWN_HEADERS = {
     "bone_error_p95": "bone error (p95)",
     "phrase_agreement": "phrase agreement",
     "beat_error_s": "beat error (s)",
+    "kde_fixed": "log-likelihood (fixed bandwidth)",
     "status": "status",
 }
+
+# Ablation rows (gesture_lit.training.table_row names them): what separates unrolling from training D more,
+# the released code's schedule from the paper's, and training with Algorithm 2's noise from generating with it.
+KEPT_D_STEPS_ROW = "CGAN (k D steps kept)"
+OFFICIAL_SCHEDULE_ROW = "Unrolled-CGAN (official schedule)"
+VARIATING_TRAINING_ROW = "Proposed (F={F}, trained with variating noise)"
+
+# "Paired differences": (row, the row it is compared with). Each difference is row - other, per training seed.
+PAIRS = [
+    ("Unrolled-CGAN*", "CGAN*"),
+    ("Unrolled-CGAN*", "Baseline"),
+    *[(f"Proposed (F={F})**", "Unrolled-CGAN*") for F in (20, 30, 40, 50, 60)],
+    (KEPT_D_STEPS_ROW, "Unrolled-CGAN*"),
+    (KEPT_D_STEPS_ROW, "CGAN*"),
+    (OFFICIAL_SCHEDULE_ROW, "Unrolled-CGAN*"),
+    (VARIATING_TRAINING_ROW.format(F=40), "Proposed (F=40)**"),
+]
+# Measures of the paired differences: name -> (path of keys in a job's metrics, True where higher is better).
+PAIRED_MEASURES = {
+    "KDE": (("test", "kde_mean"), True),
+    "KDE, fixed bandwidth": (("test", "kde_fixed_bandwidth", "mean"), True),
+    "phrase agreement": (("test", "motion", "speech_timing", "phrase_agreement"), True),
+    "beat error (s)": (("test", "motion", "speech_timing", "beat_error_s"), False),
+}
+# A difference is called resolved when |mean| > RESOLVED_SE x its SE over seeds and at least
+# RESOLVED_AGREEMENT of the seeds agree in sign (4 of 5).
+RESOLVED_SE = 2.0
+RESOLVED_AGREEMENT = 0.8
 
 
 @dataclass
@@ -212,15 +242,21 @@ def _is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
+def _nested(record, keys: tuple) -> float | None:
+    """record[keys[0]][keys[1]]... as a float, None where a key is absent or the value is not a number."""
+    value = record
+    for key in keys:
+        value = value.get(key) if isinstance(value, dict) else None
+    return float(value) if _is_number(value) else None
+
+
 def motion_measures(test: dict) -> dict[str, float]:
     """The optional extra measures of a job's `test` metrics that are present, by column name."""
     found = {}
     for column, keys in MOTION_COLUMNS.items():
-        value = test
-        for key in keys:
-            value = value.get(key) if isinstance(value, dict) else None
-        if _is_number(value):
-            found[column] = float(value)
+        value = _nested(test, keys)
+        if value is not None:
+            found[column] = value
     return found
 
 
@@ -261,6 +297,8 @@ def _ground_truth_row(jobs: list[JobResult], columns: list[str]) -> dict:
         return row
     row["kde_mean"] = float(truths[0]["kde_mean"])
     row["kde_se"] = float(truths[0]["kde_se"]) if _is_number(truths[0].get("kde_se")) else None
+    if "kde_fixed" in columns:
+        row["kde_fixed"] = _nested(truths[0], ("kde_fixed_bandwidth", "mean"))
     means = [float(t["kde_mean"]) for t in truths]
     spread = max(means) - min(means)
     row["status"] = "ok"
@@ -355,6 +393,143 @@ def table_rows(jobs: list[JobResult]) -> list[dict]:
     return rows
 
 
+def job_seed(job: JobResult) -> int | None:
+    """The training seed of a job: metrics.json's "seed", else a `seed=` override, else None."""
+    seed = (job.metrics or {}).get("seed")
+    if isinstance(seed, int) and not isinstance(seed, bool):
+        return seed
+    try:
+        overrides = read_overrides(job.folder)
+    except ValueError:
+        return None
+    for override in overrides:
+        key, _, value = override.lstrip("+").partition("=")
+        if key == "seed" and value.lstrip("-").isdigit():
+            return int(value)
+    return None
+
+
+@dataclass
+class PairedDifference:
+    """`row` - `other` for one measure, per training seed (both scored on the same real frames with the same
+    generation seeds), and what it adds up to over the seeds."""
+
+    row: str
+    other: str
+    measure: str
+    higher_is_better: bool
+    seeds: list[int]  # training seeds where both rows have an ok job with this measure
+    differences: list[float]  # row - other, per seed in `seeds`
+    left_out: list[str]  # "seed 2: CGAN* failed (reason)" for every seed that could not be paired
+
+    @property
+    def mean(self) -> float | None:
+        return float(np.mean(self.differences)) if self.differences else None
+
+    @property
+    def se(self) -> float | None:
+        """Standard error of the mean difference over training seeds (std with ddof 1 / sqrt(n))."""
+        n = len(self.differences)
+        return float(np.std(self.differences, ddof=1) / math.sqrt(n)) if n >= 2 else None
+
+    @property
+    def agree(self) -> int:
+        """How many seeds' differences have the sign of the mean."""
+        mean = self.mean
+        return sum(1 for d in self.differences if mean is not None and np.sign(d) == np.sign(mean) != 0)
+
+    @property
+    def verdict(self) -> str:
+        """Which row is better, where |mean| > RESOLVED_SE x SE and the seeds agree; else not resolved."""
+        n, mean, se = len(self.differences), self.mean, self.se
+        if n < 2 or se is None:
+            return f"not resolved ({n} seed{'s' if n != 1 else ''})"
+        if abs(mean) > RESOLVED_SE * se and self.agree >= math.ceil(RESOLVED_AGREEMENT * n - 1e-9):
+            return f"{self.row if (mean > 0) == self.higher_is_better else self.other} better"
+        return "not resolved at this budget"
+
+
+def paired_differences(
+    jobs: list[JobResult], pairs=PAIRS, measures=PAIRED_MEASURES
+) -> list[PairedDifference]:
+    """The differences of `pairs` (row, other) for each measure over the training seeds both rows share.
+
+    A pair whose rows have no job at all in this sweep is skipped (the table shows those rows as missing); a
+    seed where either job failed, is missing or lacks the measure is left out and said so in `left_out`.
+    """
+    by_row: dict[str, dict[int, JobResult]] = {}
+    for job in jobs:
+        seed = job_seed(job)
+        if seed is not None:
+            by_row.setdefault(job.row, {})[seed] = job
+    results = []
+    for row, other in pairs:
+        if row not in by_row or other not in by_row:
+            continue
+        for measure, (keys, higher_is_better) in measures.items():
+            scored = [
+                j
+                for name in (row, other)
+                for j in by_row[name].values()
+                if _nested(j.metrics, keys) is not None
+            ]
+            if not scored:  # a measure these jobs do not have (an older metrics.json, a real corpus)
+                continue
+            seeds, differences, left_out = [], [], []
+            for seed in sorted(set(by_row[row]) | set(by_row[other])):
+                values, reasons = [], []
+                for name in (row, other):
+                    job = by_row[name].get(seed)
+                    value = _nested(job.metrics, keys) if job is not None and job.status == "ok" else None
+                    if job is None:
+                        reasons.append(f"no {name} job")
+                    elif job.status != "ok":
+                        reasons.append(f"{name} {job.status} ({' '.join(job.reason.split())[:120]})")
+                    elif value is None:
+                        reasons.append(f"{name} has no {measure}")
+                    values.append(value)
+                if reasons:
+                    left_out.append(f"seed {seed}: " + "; ".join(reasons))
+                else:
+                    seeds.append(seed)
+                    differences.append(values[0] - values[1])
+            results.append(
+                PairedDifference(row, other, measure, higher_is_better, seeds, differences, left_out)
+            )
+    return results
+
+
+def format_paired_markdown(differences: list[PairedDifference]) -> str:
+    """The "Paired differences" section of table1.md (empty when no pair was scored)."""
+    if not differences:
+        return ""
+    lines = [
+        "## Paired differences",
+        "",
+        "Per training seed s, d_s = row_s - other_s, both scored on the same real test frames with the same "
+        "generation seeds; mean and SE over the training seeds (std / sqrt(n)); agree: seeds whose d_s has "
+        f"the mean's sign. A difference is resolved when |mean| > {RESOLVED_SE:g} SE and at least "
+        f"{RESOLVED_AGREEMENT:.0%} of the seeds agree (4 of 5); otherwise it is not resolved at this budget. "
+        "KDE and phrase agreement: higher is better; beat error: lower is better.",
+        "",
+        "| row - other | measure | mean | SE | agree | per seed | verdict |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    notes = []
+    for d in differences:
+        per_seed = ", ".join(f"{s}: {v:+.3g}" for s, v in zip(d.seeds, d.differences))
+        mean = "" if d.mean is None else f"{d.mean:+.3g}"
+        se = "" if d.se is None else f"{d.se:.3g}"
+        lines.append(
+            f"| {d.row} - {d.other} | {d.measure} | {mean} | {se} | {d.agree} of {len(d.differences)} | "
+            f"{per_seed} | {d.verdict} |"
+        )
+        notes += [f"{d.row} - {d.other} ({d.measure}), {note}" for note in d.left_out]
+    if notes:
+        lines += ["", "Seeds left out of a difference:", ""] + [f"- {_cell(note, 'note')}" for note in notes]
+    return "\n".join(lines) + "\n"
+
+
 def _cell(value, column: str) -> str:
     if value is None:
         return ""
@@ -366,8 +541,31 @@ def _cell(value, column: str) -> str:
     return " ".join(str(value).split()).replace("|", "\\|")
 
 
-def format_markdown(rows: list[dict]) -> str:
-    """The rows as a markdown table (numbers to 2 decimals), with a line saying what the numbers are."""
+def split_facts(jobs: list[JobResult]) -> str:
+    """One line on what the rows were scored on: the test split's size and the fixed bandwidth (from the jobs'
+    metrics; every job of one corpus has the same), or "" when no job says."""
+    tests = [t for j in jobs if (t := _scored_test(j.metrics))]
+    facts = []
+    sizes = sorted(
+        {(t.get("n_sequences"), t.get("n_frames")) for t in tests if _is_number(t.get("n_frames"))}
+    )
+    if sizes:
+        facts.append("Test split: " + "; ".join(f"{n} utterances, {m:,} frames" for n, m in sizes) + ".")
+    bandwidths = sorted({b for t in tests if (b := _nested(t, ("kde_fixed_bandwidth", "bandwidth")))})
+    if bandwidths:
+        facts.append(
+            "log-likelihood (fixed bandwidth): every row scored at one bandwidth, "
+            + " / ".join(f"{b:.4g}" for b in bandwidths)
+            + " (the median the protocol's cross-validation picks for real motion that is not the test "
+            "split's own: gesture_lit/eval/evaluate.py reference_bandwidth), so that no step of the bandwidth "
+            "grid decides an ordering."
+        )
+    return " ".join(facts)
+
+
+def format_markdown(rows: list[dict], jobs: list[JobResult] | None = None) -> str:
+    """The rows as a markdown table (numbers to 2 decimals), with a line saying what the numbers are; with
+    `jobs`, also the split's size, the fixed bandwidth and the "Paired differences" section."""
     if not rows:
         raise ValueError("no rows to format")
     columns = list(rows[0])
@@ -387,6 +585,11 @@ def format_markdown(rows: list[dict]) -> str:
         "95th percentile. phrase agreement (higher is better) and beat error (s, lower is better): speech "
         "timing from the corpus's truth (gesture_lit/eval/timing.py).",
     ]
+    if jobs:
+        facts = split_facts(jobs)
+        lines += ["", facts] if facts else []
+        paired = format_paired_markdown(paired_differences(jobs))
+        lines += ["", paired.rstrip("\n")] if paired else []
     return "\n".join(lines) + "\n"
 
 
@@ -399,11 +602,14 @@ def format_csv(rows: list[dict]) -> str:
     return buffer.getvalue()
 
 
-def write_table(rows: list[dict], out_dir: str | os.PathLike) -> tuple[Path, Path]:
-    """Write `<out_dir>/table1.md` and `<out_dir>/table1.csv`; returns their paths."""
+def write_table(
+    rows: list[dict], out_dir: str | os.PathLike, jobs: list[JobResult] | None = None
+) -> tuple[Path, Path]:
+    """Write `<out_dir>/table1.md` (with `jobs`: the paired differences too) and `<out_dir>/table1.csv`;
+    returns their paths."""
     out_dir = Path(out_dir)
     markdown_path, csv_path = out_dir / "table1.md", out_dir / "table1.csv"
-    write_text_atomic(markdown_path, format_markdown(rows))
+    write_text_atomic(markdown_path, format_markdown(rows, jobs))
     write_text_atomic(csv_path, format_csv(rows))
     return markdown_path, csv_path
 
@@ -433,8 +639,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 2
     rows = table_rows(jobs)
-    markdown_path, csv_path = write_table(rows, args.out or args.sweep_dirs[0])
-    print(format_markdown(rows))
+    markdown_path, csv_path = write_table(rows, args.out or args.sweep_dirs[0], jobs)
+    print(format_markdown(rows, jobs))
     print(f"{len(jobs)} jobs read; wrote {markdown_path} and {csv_path}")
     return 0
 
