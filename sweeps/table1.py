@@ -1,11 +1,18 @@
-"""Regenerate Table 1 of the paper end to end: two Hydra multiruns of train.py, then one table.
+"""Regenerate Table 1 of the paper end to end: Hydra multiruns of train.py, then one table.
 
-    python sweeps/table1.py [--out DIR] [--dry-run] [extra hydra overrides ...]
+    python sweeps/table1.py [--out DIR] [--dry-run] [--no-ablations] [extra hydra overrides ...]
 
 1. `model=baseline,cgan,unrolled_cgan`: trains and scores the three * rows and the baseline;
 2. `model=proposed noise=variating noise.F=20,30,40,50,60`: the ** rows. The proposed model is the
    unrolled-CGAN generating with variating noise, so these jobs reuse the unrolled-CGAN model that sweep 1
-   trained (train.py keeps trained models under `<paths.log_dir>/trained/`) and only evaluate.
+   trained (train.py keeps trained models under `<paths.log_dir>/trained/`) and only evaluate;
+3. the ablation rows (`--no-ablations` leaves them out): `gan.unroll_style=kept,official` ("CGAN (k D steps
+   kept)": the k extra D steps kept instead of undone; "Unrolled-CGAN (official schedule)": what the released
+   code computes), and the proposed model trained with variating noise ("Proposed (F=40, trained with
+   variating noise)").
+
+Every sweep runs the training seeds `seed=0,1,2,3,4` unless a `seed=` override says otherwise; the table's
+"Paired differences" compare rows seed by seed (gesture_lit/eval/table.py).
 
 Each sweep writes to `<out>/<sweep name>/<job number>_<overrides>/`; the table goes to `<out>/table1.md` and
 `<out>/table1.csv` (see `gesture_lit.eval.table`). Extra overrides (e.g. `seed=0,1,2`, `experiment=paper`,
@@ -36,8 +43,25 @@ SWEEPS = [
     ("models", ["model=baseline,cgan,unrolled_cgan"]),
     ("proposed", ["model=proposed", "noise=variating", "noise.F=20,30,40,50,60"]),
 ]
+ABLATION_SWEEPS = [
+    ("ablations", ["model=unrolled_cgan", "gan.unroll_style=kept,official"]),
+    (
+        "variating_training",
+        ["model=proposed", "noise=variating", "noise.F=40", "model.train_noise=variating"],
+    ),
+]
+DEFAULT_SEEDS = "seed=0,1,2,3,4"  # training seeds of every row
 # keys the sweeps set themselves; passing them as extra overrides would fight the sweep definitions
-RESERVED_KEYS = {"model", "noise", "noise.F", "noise.kind", "hydra.sweep.dir"}
+RESERVED_KEYS = {
+    "model",
+    "noise",
+    "noise.F",
+    "noise.kind",
+    "gan.unroll_style",
+    "model.unroll_style",
+    "model.train_noise",
+    "hydra.sweep.dir",
+}
 
 
 def override_key(override: str) -> str:
@@ -53,13 +77,15 @@ def hydra_value(path: Path) -> str:
     return "'" + text.replace("'", "\\'") + "'"
 
 
-def sweep_commands(out_dir: Path, overrides: list[str]) -> list[tuple[str, Path, list[str]]]:
+def sweep_commands(
+    out_dir: Path, overrides: list[str], ablations: bool = True
+) -> list[tuple[str, Path, list[str]]]:
     """(name, sweep folder, command) of each sweep, to run from the repository root."""
     overrides = list(overrides)
     if not any(override_key(o) == "seed" for o in overrides):
-        overrides.append("seed=0")
+        overrides.append(DEFAULT_SEEDS)
     commands = []
-    for name, sweep in SWEEPS:
+    for name, sweep in SWEEPS + (ABLATION_SWEEPS if ablations else []):
         sweep_dir = out_dir / name
         command = [
             sys.executable,
@@ -86,6 +112,9 @@ def main(argv: list[str] | None = None) -> int:
         "--out", type=Path, default=None, help="results folder (default: outputs/table1/<timestamp>)"
     )
     parser.add_argument("--dry-run", action="store_true", help="print the commands without running them")
+    parser.add_argument(
+        "--no-ablations", action="store_true", help="only the paper's rows (no ablation sweeps)"
+    )
     parser.add_argument("overrides", nargs="*", help="extra Hydra overrides passed to every sweep")
     args = parser.parse_intermixed_args(argv)
 
@@ -96,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
         out_dir = REPO_ROOT / "outputs" / "table1" / datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
     else:
         out_dir = args.out.resolve()
-    commands = sweep_commands(out_dir, args.overrides)
+    commands = sweep_commands(out_dir, args.overrides, ablations=not args.no_ablations)
 
     if args.dry_run:
         print(f"# from {REPO_ROOT}")

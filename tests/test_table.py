@@ -262,11 +262,19 @@ def test_sweep_script_dry_run_prints_both_sweeps_with_the_overrides(tmp_path):
     result = subprocess.run(command, cwd=REPO_ROOT, capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     sweeps = [line.split() for line in result.stdout.splitlines() if " train.py -m " in line]
-    assert len(sweeps) == 2
-    first, second = sweeps
+    assert len(sweeps) == 4
+    first, second, ablations, variating = sweeps
     assert first[1:4] == ["train.py", "-m", "model=baseline,cgan,unrolled_cgan"]
     assert second[1:6] == ["train.py", "-m", "model=proposed", "noise=variating", "noise.F=20,30,40,50,60"]
-    for words, name in ((first, "models"), (second, "proposed")):
+    assert ablations[1:5] == ["train.py", "-m", "model=unrolled_cgan", "gan.unroll_style=kept,official"]
+    assert "model.train_noise=variating" in variating
+    named = (
+        (first, "models"),
+        (second, "proposed"),
+        (ablations, "ablations"),
+        (variating, "variating_training"),
+    )
+    for words, name in named:
         assert "experiment=tiny" in words and "seed=3" in words and "seed=0" not in words
         assert f"hydra.sweep.dir={out / name}" in words
     assert not out.exists()  # nothing ran
@@ -275,7 +283,14 @@ def test_sweep_script_dry_run_prints_both_sweeps_with_the_overrides(tmp_path):
 def test_sweep_script_defaults_seed_and_rejects_overrides_it_sets(tmp_path, capsys):
     script = load_sweep_script()
     commands = script.sweep_commands(tmp_path, ["trainer=gpu"])
-    assert all(cmd[-2:] == ["seed=0", f"hydra.sweep.dir={tmp_path / name}"] for name, _, cmd in commands)
+    assert len(commands) == 4
+    assert all(
+        cmd[-2:] == ["seed=0,1,2,3,4", f"hydra.sweep.dir={tmp_path / name}"] for name, _, cmd in commands
+    )
+    assert [name for name, _, _ in script.sweep_commands(tmp_path, [], ablations=False)] == [
+        "models",
+        "proposed",
+    ]
     assert script.hydra_value(tmp_path / "a,b") == f"'{tmp_path / 'a,b'}'"  # a comma would make a sweep
     with pytest.raises(SystemExit) as exit_info:
         script.main(["--dry-run", "model=cgan"])
@@ -317,7 +332,8 @@ def test_sweep_script_fails_when_a_sweep_cannot_run(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_sweep_script_end_to_end_on_the_tiny_preset(tmp_path):
-    """Both real sweeps (8 tiny jobs, ~20 s): every paper row scored, the proposed jobs reuse one model."""
+    """Every real sweep, one seed (11 tiny jobs): every paper and ablation row scored, the proposed jobs reuse
+    one model."""
     out = tmp_path / "out"
     command = [
         sys.executable,
@@ -325,6 +341,7 @@ def test_sweep_script_end_to_end_on_the_tiny_preset(tmp_path):
         "--out",
         str(out),
         "experiment=tiny",
+        "seed=0",
         f"paths.log_dir={tmp_path / 'logs'}",
         f"paths.cache_dir={tmp_path / 'cache'}",
     ]
@@ -334,7 +351,12 @@ def test_sweep_script_end_to_end_on_the_tiny_preset(tmp_path):
     assert "total wall time" in result.stdout
     with open(out / "table1.csv", newline="") as f:
         records = list(csv.DictReader(f))
-    assert [r["row"] for r in records] == ROW_ORDER
+    ablations = [
+        "CGAN (k D steps kept)",
+        "Unrolled-CGAN (official schedule)",
+        "Proposed (F=40, trained with variating noise)",
+    ]
+    assert [r["row"] for r in records] == ROW_ORDER + ablations
     for record in records:
         assert record["status"].startswith(("ok", "failed")), record  # a real score or a diagnosed failure
     assert all(float(r["kde_mean"]) < 0 for r in records if r["status"] == "ok")
