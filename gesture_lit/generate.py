@@ -1,14 +1,19 @@
-"""Generate gestures for any speech file with a trained run.
+"""Generate gestures for any speech file with a trained run: a Hydra app on `conf/generate.yaml`.
 
-    python generate.py ckpt=<run folder or .ckpt> audio=<wav> [noise=variating] [noise.F=40] [seed=0]
-                       [samples=3] [out=<folder>] [which=last|best] [template=<bvh>] [video=true]
+    python generate.py [ckpt=<run folder or .ckpt>] audio=<wav or folder of wavs> [noise=variating]
+                       [noise.F=40] [seed=0] [samples=3] [out=<folder>] [which=last|best] [template=<bvh>]
+                       [video=true]
+    python generate.py --help                               # every setting, with its value
+    python generate.py -m audio=a.wav,b.wav seed=0,1        # a multirun: each job in its own folder
 
 For each of `samples` noise seeds (seed, seed + 1, ...) it writes `<wav name>_sample<k>.npy` (T x 33 poses,
 file units, 20 fps), `.bvh` (the full skeleton, by inverse kinematics, see `gesture_lit.export`) and, with
 video=true, `.mp4` (stick figure with the speech as sound track; the default where the optional `video`
 extra, imageio-ffmpeg, is installed, and said so where it is not). Without `ckpt` it takes the most recent run
-under outputs/, or, where there is none, the model shipped inside the package (`gesture_lit/pretrained/`). Features are extracted with the training run's settings and scaled with its scalers, both read
-from the checkpoint, which is data: loading it runs no code from it (see `gesture_lit.checkpoint`).
+under outputs/, or, where there is none, the model shipped inside the package (`gesture_lit/pretrained/`).
+Features are extracted with the training run's settings and scaled with its scalers, both read from the
+checkpoint, which is data: loading it runs no code from it (see `gesture_lit.checkpoint`). Exit status and
+error reports: see `gesture_lit.command`.
 """
 
 from __future__ import annotations
@@ -16,45 +21,17 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import hydra
 import numpy as np
 import torch
+from omegaconf import DictConfig, OmegaConf
 
+from gesture_lit.command import CONFIG_DIR, in_multirun, integer, run_app, run_job
 from gesture_lit.data.features import load_sound, mfcc_from_sound, prosody_from_sound
-from gesture_lit.interrupt import TERMINATED_STATUS, Terminated, sigterm_as_interrupt
-from gesture_lit.noise import NOISE_KINDS
-
-OPTIONS = {
-    "ckpt": None,
-    "audio": None,
-    "noise": None,
-    "noise.F": None,
-    "noise.p_repeat": None,
-    "seed": "0",
-    "samples": "3",
-    "out": None,
-    "which": "last",
-    "template": None,
-    "video": None,  # default: true where the video writer (the `video` extra) is installed
-    "outputs": "outputs",
-}
 
 
 class GenerateError(ValueError):
     """Bad input to the generation command; the message names the file or key."""
-
-
-def parse_arguments(argv: list[str]) -> dict[str, str | None]:
-    options = dict(OPTIONS)
-    for argument in argv:
-        key, sep, value = argument.partition("=")
-        if not sep or key not in OPTIONS:
-            raise GenerateError(
-                f"unknown argument {argument!r}; expected key=value with key in {sorted(OPTIONS)}"
-            )
-        options[key] = value
-    if options["audio"] is None:
-        raise GenerateError("audio=<wav file> is required")
-    return options
 
 
 def find_checkpoint(ckpt: str | None, outputs: Path, which: str = "last") -> Path:
@@ -178,8 +155,9 @@ def template_skeleton(template: str | None, skeleton: dict | None):
     return skeleton_from_data(skeleton)
 
 
-def want_video(value: str | None) -> bool:
-    """The `video` option: true / false, or None (not given): whether the video writer is installed."""
+def want_video(value: object) -> bool:
+    """The `video` setting: true / false (also 1 / 0, yes / no), or None (not given): whether the video
+    writer is installed."""
     from gesture_lit.render import video_writer_available
 
     available = video_writer_available()
@@ -191,9 +169,10 @@ def want_video(value: str | None) -> bool:
                 file=sys.stderr,
             )
         return available
-    if value.lower() not in ("1", "true", "yes", "0", "false", "no"):
+    text = str(value).lower()
+    if text not in ("1", "true", "yes", "0", "false", "no"):
         raise GenerateError(f"video must be true or false, got {value!r}")
-    wanted = value.lower() in ("1", "true", "yes")
+    wanted = text in ("1", "true", "yes")
     if wanted and not available:
         raise GenerateError(
             "video=true needs the video writer: pip install 'gesture-lit[video]' (imageio-ffmpeg), or video=false"
@@ -201,9 +180,30 @@ def want_video(value: str | None) -> bool:
     return wanted
 
 
-def output_folder(value: str | None, wav: Path) -> Path:
-    """The folder the samples go to (default outputs/generated/<wav name>); GenerateError where it is a file."""
-    out = Path(value or Path("outputs") / "generated" / wav.stem).expanduser()
+def speech_files(audio: object) -> list[Path]:
+    """The WAV files of the `audio` setting: the file itself, or every .wav (any case) in a folder, sorted."""
+    path = Path(str(audio)).expanduser()
+    if path.is_dir():
+        wavs = sorted(p for p in path.iterdir() if p.suffix.lower() == ".wav" and p.is_file())
+        if not wavs:
+            raise GenerateError(f"audio={path}: the folder holds no .wav file")
+        return wavs
+    if not path.exists():
+        raise GenerateError(f"audio={path}: no such file or folder")
+    return [path]
+
+
+def output_folder(value: str | None, wav: Path, log_dir: Path) -> Path:
+    """The folder the samples of `wav` go to: `value`; by default log_dir/generated/<wav name>, in a
+    multirun the job's own folder. GenerateError where it is a file."""
+    if value is not None:
+        out = Path(str(value)).expanduser()
+    elif in_multirun():
+        from hydra.core.hydra_config import HydraConfig
+
+        out = Path(HydraConfig.get().runtime.output_dir)
+    else:
+        out = log_dir / "generated" / wav.stem
     if out.exists() and not out.is_dir():
         raise GenerateError(f"out={out}: is a file, not a folder")
     return out
@@ -216,62 +216,68 @@ def make_folder(out: Path) -> None:
         raise GenerateError(f"out={out}: cannot create the folder ({error.strerror or error})") from None
 
 
-def run(argv: list[str]) -> list[Path]:
-    options = parse_arguments(argv)
-    wav = Path(options["audio"]).expanduser()
-    if options["noise"] is not None and options["noise"] not in NOISE_KINDS:
-        raise GenerateError(f"noise must be one of {NOISE_KINDS}, got {options['noise']!r}")
-    try:
-        seed, samples = int(options["seed"]), int(options["samples"])
-        chunk = int(options["noise.F"]) if options["noise.F"] else None
-        p_repeat = float(options["noise.p_repeat"]) if options["noise.p_repeat"] else None
-    except ValueError as error:
-        raise GenerateError(
-            f"seed, samples and noise.F take integers, noise.p_repeat a number: {error}"
-        ) from error
-    if samples < 1:
-        raise GenerateError(f"samples must be >= 1, got {samples}")
-    if chunk is not None and chunk < 1:
-        raise GenerateError(f"noise.F must be >= 1 frame, got {chunk}")
-    if p_repeat is not None and not 0.0 <= p_repeat <= 1.0:
-        raise GenerateError(f"noise.p_repeat must be a probability from 0 to 1, got {p_repeat}")
-    video = want_video(options["video"])
-    out = output_folder(options["out"], wav)  # checked before any work is done, made once there is output
-    checkpoint = find_checkpoint(options["ckpt"], Path(options["outputs"]), options["which"])
-    model, config, scalers, skeleton = load_run(checkpoint, options["noise"], chunk, p_repeat)
-    noise_options = [f"{k}={options[k]}" for k in ("noise", "noise.F", "noise.p_repeat") if options[k]]
+def noise_settings(cfg: DictConfig) -> tuple[str | None, int | None, float | None]:
+    """(kind, F, p_repeat) given on the command line (None: the checkpoint's), checked."""
+    noise = cfg.get("noise") or {}
+    kind, chunk, p_repeat = noise.get("kind"), noise.get("F"), noise.get("p_repeat")
+    if chunk is not None:
+        chunk = integer(chunk, "noise.F", GenerateError, minimum=1)
+    if p_repeat is not None:
+        if isinstance(p_repeat, bool) or not isinstance(p_repeat, (int, float)) or not 0.0 <= p_repeat <= 1.0:
+            raise GenerateError(f"noise.p_repeat must be a probability from 0 to 1, got {p_repeat!r}")
+        p_repeat = float(p_repeat)
+    return kind, chunk, p_repeat
+
+
+def run(cfg: DictConfig) -> list[Path]:
+    """Generate for the settings of conf/generate.yaml; returns the files written (nothing is left behind
+    where it fails)."""
+    if OmegaConf.is_missing(cfg, "audio"):
+        raise GenerateError("audio=<wav file or folder> is required")
+    wavs = speech_files(cfg.audio)
+    kind, chunk, p_repeat = noise_settings(cfg)
+    seed = integer(cfg.seed, "seed", GenerateError)
+    samples = integer(cfg.samples, "samples", GenerateError, minimum=1)
+    video = want_video(cfg.video)
+    # checked before any work is done, made once there is output
+    outs = [output_folder(cfg.out, wav, Path(cfg.paths.log_dir)) for wav in wavs]
+    checkpoint = find_checkpoint(cfg.ckpt, Path(str(cfg.outputs)), str(cfg.which))
+    model, config, scalers, skeleton = load_run(checkpoint, kind, chunk, p_repeat)
+    given = {"noise": kind, "noise.F": chunk, "noise.p_repeat": p_repeat}
+    noise_options = [f"{key}={value}" for key, value in given.items() if value is not None]
     if noise_options and not model.is_generative:
         print(
             f"generate: warning: {checkpoint} holds a deterministic model ({type(model).__name__}), which takes "
             f"no noise: {' '.join(noise_options)} has no effect and every sample is the same",
             file=sys.stderr,
         )
-    batch = speech_batch(wav, config, scalers)
-    motions = generate_samples(model, batch, list(range(seed, seed + samples)), scalers)
+    seeds = list(range(seed, seed + samples))
+    motions = [generate_samples(model, speech_batch(wav, config, scalers), seeds, scalers) for wav in wavs]
 
     from gesture_lit.export import export_bvh
 
-    template = template_skeleton(options["template"], skeleton)
-    make_folder(out)
+    template = template_skeleton(cfg.template, skeleton)
     fps = float(config["data"]["fps"])
     joints = list(config["data"]["joints"])
     written: list[Path] = []
     reports: list[str] = []
     try:
-        for k, motion in enumerate(motions):
-            stem = out / f"{wav.stem}_sample{k}"
-            written.append(stem.with_suffix(".npy"))
-            np.save(written[-1], motion.astype(np.float32))
-            written.append(stem.with_suffix(".bvh"))
-            error = export_bvh(written[-1], motion, template, joint_names=joints, fps=fps)
-            reports.append(
-                f"{stem}.bvh: {len(motion)} frames; IK position error max {error['max_error']:.3g} file units"
-            )
-            if video:
-                from gesture_lit.render import render_video
+        for wav, out, wav_motions in zip(wavs, outs, motions):
+            make_folder(out)
+            for k, motion in enumerate(wav_motions):
+                stem = out / f"{wav.stem}_sample{k}"
+                written.append(stem.with_suffix(".npy"))
+                np.save(written[-1], motion.astype(np.float32))
+                written.append(stem.with_suffix(".bvh"))
+                error = export_bvh(written[-1], motion, template, joint_names=joints, fps=fps)
+                reports.append(
+                    f"{stem}.bvh: {len(motion)} frames; IK position error max {error['max_error']:.3g} file units"
+                )
+                if video:
+                    from gesture_lit.render import render_video
 
-                written.append(stem.with_suffix(".mp4"))
-                render_video(motion, written[-1], fps=fps, joint_names=joints, audio=wav)
+                    written.append(stem.with_suffix(".mp4"))
+                    render_video(motion, written[-1], fps=fps, joint_names=joints, audio=wav)
     except BaseException as error:
         for path in written:  # no partial outputs
             path.unlink(missing_ok=True)
@@ -285,22 +291,23 @@ def run(argv: list[str]) -> list[Path]:
     return written
 
 
+@hydra.main(version_base="1.3", config_path=CONFIG_DIR, config_name="generate")
+def app(cfg: DictConfig) -> None:
+    """One generation job (a multirun runs one per combination of the values swept)."""
+    run_job(
+        lambda: run(cfg),
+        "generate",
+        bad_input=(GenerateError, FileNotFoundError, ValueError),
+        bad_status=2,
+        interrupted="partial outputs removed",
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
-    """The command line; returns the exit status: 0, 2 for bad input, 130 / 143 when interrupted by Ctrl-C
-    / SIGTERM (either way the outputs written so far are removed)."""
-    try:
-        with sigterm_as_interrupt():
-            written = run(sys.argv[1:] if argv is None else argv)
-    except (GenerateError, FileNotFoundError, ValueError) as error:
-        print(f"generate: {error}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt as error:
-        terminated = isinstance(error, Terminated)
-        print(f"generate: {error or 'interrupted'}; partial outputs removed", file=sys.stderr)
-        return TERMINATED_STATUS if terminated else 130
-    for path in written:
-        print(path)
-    return 0
+    """The command line (`argv`: its arguments, default the process's); returns the exit status: 0, 2 for
+    bad input, 1 for Hydra's own report (an unknown key), 130 / 143 when interrupted by Ctrl-C / SIGTERM
+    (either way the outputs written so far are removed)."""
+    return run_app(app, argv)
 
 
 if __name__ == "__main__":

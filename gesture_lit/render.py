@@ -7,14 +7,16 @@ only the lines redrawn each frame) and piped as raw RGB to the ffmpeg binary shi
 imageio-ffmpeg (``pip install imageio-ffmpeg``, the project's ``video`` extra); nothing is kept in memory
 but the positions, so a long motion renders in bounded memory. H.264 video, AAC audio.
 
-Command line::
+Command line (a Hydra app on ``conf/render.yaml``: ``--help`` lists the settings, ``-m`` sweeps)::
 
     python -m gesture_lit.render <file.npy | file.bvh> [audio=<wav>] [out=<file.mp4>] [fps=20]
                                  [max_seconds=<s>] [size=<W>x<H>] [title=<text>]
 
-A .npy holds (T, 33) positions (the 11 ``UPPER_BODY_JOINTS``, joint-major x, y, z) at ``fps``; a .bvh is
-read, its FK positions (translation channels applied) of every node drawn with the bones of its hierarchy,
-resampled to 20 fps. The output defaults to the input's path with the suffix .mp4; the path is printed.
+The first argument, a file, is short for ``motion=<file>``. A .npy holds (T, 33) positions (the 11
+``UPPER_BODY_JOINTS``, joint-major x, y, z) at ``fps``; a .bvh is read, its FK positions (translation
+channels applied) of every node drawn with the bones of its hierarchy, resampled to 20 fps. The output
+defaults to the input's path with the suffix .mp4; the path is printed. Exit status: 0, 1 for bad input (one
+line), 130 / 143 when interrupted (no video written; see ``gesture_lit.command``).
 """
 
 from __future__ import annotations
@@ -28,15 +30,17 @@ import uuid
 from collections.abc import Sequence
 from pathlib import Path
 
+import hydra
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from omegaconf import DictConfig, OmegaConf
 from tqdm.auto import tqdm
 
+from gesture_lit.command import CONFIG_DIR, in_multirun, run_app, run_job
 from gesture_lit.data.bvh import Bvh, forward_kinematics, load_bvh, resample
 from gesture_lit.data.synthetic import UPPER_BODY_JOINTS
 from gesture_lit.export import as_joint_frames
-from gesture_lit.interrupt import TERMINATED_STATUS, Terminated, sigterm_as_interrupt
 
 UPPER_BODY_CHAINS = [
     ["Spine", "Spine1", "Neck", "Head", "Head_End"],
@@ -369,68 +373,79 @@ def load_motion(path, fps: float = 20.0, max_seconds: float | None = None):
     raise ValueError(f"{path}: unknown motion file type {path.suffix!r} (expected .npy or .bvh)")
 
 
-def _parse_arguments(argv: list[str]) -> tuple[Path, dict]:
-    usage = (
-        "usage: python -m gesture_lit.render <file.npy | file.bvh> [audio=<wav>] [out=<file.mp4>] "
-        "[fps=20] [max_seconds=<s>] [size=<W>x<H>] [title=<text>]"
-    )
-    inputs = [a for a in argv if "=" not in a]
-    if len(inputs) != 1:
-        raise ValueError(usage)
-    options = {}
-    for argument in argv:
-        if "=" in argument:
-            key, value = argument.split("=", 1)
-            if key not in ("audio", "out", "fps", "max_seconds", "size", "title"):
-                raise ValueError(f"unknown option {key!r}; {usage}")
-            options[key] = value
+def _number(value, key: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{key} takes a number, got {value!r}")
+    return float(value)
+
+
+def _size(value) -> tuple[int, int]:
+    """The `size` setting, `<W>x<H>` (or a [W, H] list) -> (width, height)."""
+    parts = str(value).lower().split("x") if isinstance(value, str) else list(value)
     try:
-        if "fps" in options:
-            options["fps"] = float(options["fps"])
-        if "max_seconds" in options:
-            options["max_seconds"] = float(options["max_seconds"])
-        if "size" in options:
-            options["size"] = tuple(int(v) for v in options["size"].lower().split("x"))
-            assert len(options["size"]) == 2
-    except (ValueError, AssertionError):
-        raise ValueError(f"bad option value in {' '.join(argv)}; {usage}") from None
-    return Path(inputs[0]), options
+        size = tuple(int(v) for v in parts)
+    except (TypeError, ValueError):
+        size = ()
+    if len(size) != 2:
+        raise ValueError(f"size takes <width>x<height> in pixels, e.g. 960x480, got {value!r}")
+    return size
+
+
+def render_command(cfg: DictConfig) -> list[Path]:
+    """Render the video of the settings of conf/render.yaml; returns [the .mp4 written]."""
+    if OmegaConf.is_missing(cfg, "motion"):
+        raise ValueError("motion=<file.npy | file.bvh> is required")
+    source = Path(str(cfg.motion)).expanduser()
+    fps = _number(cfg.fps, "fps")
+    max_seconds = None if cfg.max_seconds is None else _number(cfg.max_seconds, "max_seconds")
+    size = _size(cfg.size)
+    positions, names, bones, fps = load_motion(source, fps, max_seconds)
+    if cfg.out is not None:
+        out = Path(str(cfg.out)).expanduser()
+    elif in_multirun():
+        out = Path(cfg.paths.output_dir) / f"{source.stem}.mp4"
+    else:
+        out = source.with_suffix(".mp4")
+    render_video(
+        positions,
+        out,
+        fps=fps,
+        joint_names=names,
+        audio=None if cfg.audio is None else Path(str(cfg.audio)).expanduser(),
+        bones=bones,
+        title=source.name if cfg.title is None else str(cfg.title),
+        size=size,
+        max_seconds=max_seconds,
+    )
+    return [out]
+
+
+@hydra.main(version_base="1.3", config_path=CONFIG_DIR, config_name="render")
+def app(cfg: DictConfig) -> None:
+    """One render job (a multirun runs one per combination of the values swept)."""
+    run_job(
+        lambda: render_command(cfg),
+        "render",
+        bad_input=(ValueError, OSError, RuntimeError),
+        bad_status=1,
+        interrupted="no video written",
+    )
+
+
+def _as_override(path: str) -> str:
+    """`motion=<path>`, the path quoted where Hydra's override grammar would read its characters."""
+    if re.fullmatch(r"[\w./~+@%-]+", path):
+        return f"motion={path}"
+    return "motion='" + path.replace("\\", "\\\\").replace("'", "\\'") + "'"
 
 
 def main(argv=None) -> int:
-    """The command line (see the module docstring). Returns the exit status: 0, or 1 with a message."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    try:
-        with sigterm_as_interrupt():  # SIGTERM, like Ctrl-C, removes the temporary .mp4
-            return _render_command(argv)
-    except KeyboardInterrupt as error:
-        print(f"error: {error or 'interrupted'}; no video written", file=sys.stderr)
-        return TERMINATED_STATUS if isinstance(error, Terminated) else 130
-
-
-def _render_command(argv: list[str]) -> int:
-    try:
-        source, options = _parse_arguments(argv)
-        positions, names, bones, fps = load_motion(
-            source, options.get("fps", 20.0), options.get("max_seconds")
-        )
-        out = Path(options.get("out", source.with_suffix(".mp4")))
-        render_video(
-            positions,
-            out,
-            fps=fps,
-            joint_names=names,
-            audio=options.get("audio"),
-            bones=bones,
-            title=options.get("title", source.name),
-            size=options.get("size", DEFAULT_SIZE),
-            max_seconds=options.get("max_seconds"),
-        )
-    except (ValueError, OSError, RuntimeError) as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 1
-    print(out)
-    return 0
+    """The command line (see the module docstring; `argv`: its arguments, default the process's). Returns
+    the exit status: 0, 1 with a one-line message, 130 / 143 when interrupted."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and "=" not in argv[0] and not argv[0].startswith("-"):
+        argv[0] = _as_override(argv[0])  # the motion file given first, as before the Hydra command line
+    return run_app(app, argv)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""generate.py on a speech file that is not in the corpus: outputs, BVH round trip, video streams, errors."""
+"""generate.py on a speech file that is not in the corpus: outputs, BVH round trip, video streams, errors;
+its Hydra command line (--help, multirun, a folder of WAVs)."""
 
 import re
 import subprocess
@@ -9,7 +10,7 @@ import pytest
 from conftest import compose_config
 
 from gesture_lit.data.bvh import load_bvh
-from gesture_lit.generate import main, run
+from gesture_lit.generate import main
 from gesture_lit.training import train
 
 JOINTS = [
@@ -67,10 +68,11 @@ def media_streams(path):
 @pytest.mark.slow
 def test_generate_writes_npy_bvh_and_video_for_unseen_speech(trained_run, speech_file, tmp_path):
     out = tmp_path / "out"
-    written = run(
-        [f"ckpt={trained_run}", f"audio={speech_file}", "samples=2", f"out={out}", "noise=variating"]
+    assert (
+        main([f"ckpt={trained_run}", f"audio={speech_file}", "samples=2", f"out={out}", "noise=variating"])
+        == 0
     )
-    names = sorted(p.name for p in written)
+    names = sorted(p.name for p in out.iterdir())
     stem = speech_file.stem
     assert names == sorted(f"{stem}_sample{k}{ext}" for k in (0, 1) for ext in (".npy", ".bvh", ".mp4"))
     first, second = (np.load(out / f"{stem}_sample{k}.npy") for k in (0, 1))
@@ -92,8 +94,8 @@ def test_generate_bad_inputs_give_clear_errors(trained_run, speech_file, tmp_pat
     assert "missing.wav" in capsys.readouterr().err
     assert main([f"ckpt={tmp_path / 'nowhere'}", f"audio={speech_file}"]) == 2
     assert "checkpoint not found" in capsys.readouterr().err
-    assert main([f"audio={speech_file}", "bogus=1"]) == 2
-    assert "unknown argument" in capsys.readouterr().err
+    assert main([f"audio={speech_file}", "bogus=1"]) == 1  # Hydra's own report, as train.py's
+    assert "Could not override 'bogus'" in capsys.readouterr().err
     not_a_checkpoint = tmp_path / "x.ckpt"
     not_a_checkpoint.write_text("hello")
     assert main([f"ckpt={not_a_checkpoint}", f"audio={speech_file}"]) == 2
@@ -242,3 +244,77 @@ def test_a_run_that_reused_a_trained_model_generates_from_the_store(tmp_path, ca
     (run_folder / "metrics.json").write_text(json.dumps({"checkpoint_source": "trained"}))
     assert main(arguments) == 2
     assert "checkpoint not found" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The Hydra command line: --help, multirun, a folder of WAVs
+
+
+def paths_printed(capsys) -> list[str]:
+    """The paths generate printed on stdout (after its one report line per BVH file)."""
+    return [line for line in capsys.readouterr().out.splitlines() if "IK position error" not in line]
+
+
+def test_help_exits_0_and_lists_every_setting():
+    import sys
+
+    from conftest import REPO_ROOT
+
+    result = subprocess.run(
+        [sys.executable, str(REPO_ROOT / "generate.py"), "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr
+    listed = {line.split(":")[0] for line in result.stdout.splitlines() if re.match(r"\w+:", line)}
+    settings = {"ckpt", "which", "outputs", "audio", "noise", "seed", "samples", "out", "template", "video"}
+    assert settings <= listed, result.stdout
+    assert "noise=repeat | variating" in result.stdout
+
+
+def test_a_multirun_over_two_wavs_and_two_seeds_writes_four_samples(tmp_path, capsys):
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    wavs = [tone_wav(tmp_path / "a.wav"), tone_wav(tmp_path / "b.wav", seconds=1.5)]
+    log = tmp_path / "log"
+    arguments = ["-m", f"audio={wavs[0]},{wavs[1]}", "seed=0,1", "samples=1", "video=false"]
+    assert main([*arguments, f"ckpt={SHIPPED_CHECKPOINT}", f"paths.log_dir={log}"]) == 0
+    samples = sorted(log.glob("generated/multiruns/*/*/*/*_sample0.npy"))
+    assert [p.name for p in samples] == ["a_sample0.npy"] * 2 + ["b_sample0.npy"] * 2
+    assert len({p.parent for p in samples}) == 4  # one folder per job
+    assert all(p.with_suffix(".bvh").is_file() for p in samples)
+    assert not np.allclose(np.load(samples[0]), np.load(samples[1]))  # seed 0 and seed 1
+    written = [*samples, *(p.with_suffix(".bvh") for p in samples)]
+    assert sorted(paths_printed(capsys)) == sorted(map(str, written))
+
+
+def test_a_failing_multirun_job_is_one_line_and_the_others_run(tmp_path, capsys):
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    good, missing = tone_wav(tmp_path / "a.wav"), tmp_path / "missing.wav"
+    arguments = ["-m", f"audio={missing},{good}", "samples=1", "video=false", f"ckpt={SHIPPED_CHECKPOINT}"]
+    assert main([*arguments, f"paths.log_dir={tmp_path / 'log'}"]) == 2
+    (line,) = [line for line in capsys.readouterr().err.splitlines() if line.startswith("generate:")]
+    assert "missing.wav: no such file or folder" in line
+    assert len(list((tmp_path / "log").glob("generated/multiruns/*/*/*/a_sample0.npy"))) == 1
+
+
+def test_audio_may_be_a_folder_of_wavs(tmp_path, capsys):
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    folder = tmp_path / "speech"
+    folder.mkdir()
+    tone_wav(folder / "b.wav", seconds=1.5)
+    tone_wav(folder / "a.wav")
+    (folder / "notes.txt").write_text("not speech")
+    common = [f"ckpt={SHIPPED_CHECKPOINT}", "samples=1", "video=false", f"paths.log_dir={tmp_path / 'log'}"]
+    assert main([*common, f"audio={folder}"]) == 0
+    printed = paths_printed(capsys)
+    generated = tmp_path / "log" / "generated"  # by default each WAV's samples in a folder of its name
+    assert printed == [str(generated / s / f"{s}_sample0{e}") for s in ("a", "b") for e in (".npy", ".bvh")]
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    for audio, message in ((empty, "the folder holds no .wav file"), (tmp_path / "nowhere", "no such file")):
+        assert main([*common, f"audio={audio}"]) == 2
+        assert f"audio={audio}: {message}" in one_line_error(capsys)

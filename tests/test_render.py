@@ -184,8 +184,10 @@ def test_cli_bad_inputs_give_clear_errors_and_no_output(ffmpeg, positions, tmp_p
     assert main([str(broken_bvh)]) == 1
     assert "broken.bvh, line 4" in capsys.readouterr().err
 
-    assert main([str(good), "colour=red"]) == 1
-    assert "unknown option 'colour'" in capsys.readouterr().err
+    assert main([str(good), "colour=red"]) == 1  # Hydra's own report, as train.py's
+    assert "Could not override 'colour'" in capsys.readouterr().err
+    assert main([str(good), "size=big"]) == 1
+    assert "render: size takes <width>x<height>" in capsys.readouterr().err
     assert not any(p.suffix == ".mp4" for p in tmp_path.iterdir())
     assert leftovers(tmp_path) == []
 
@@ -214,3 +216,42 @@ def test_bad_positions_are_rejected_before_any_file_is_made(positions, tmp_path)
     with pytest.raises(ValueError, match="even"):
         render_video(positions, tmp_path / "clip.mp4", size=(321, 160), progress=False)
     assert list(tmp_path.iterdir()) == []
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The Hydra command line: --help, multirun, file names Hydra's grammar would read
+
+
+def test_help_exits_0_and_lists_every_setting():
+    import sys
+
+    result = subprocess.run(
+        [sys.executable, "-m", "gesture_lit.render", "--help"], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 0, result.stderr
+    listed = {line.split(":")[0] for line in result.stdout.splitlines() if re.match(r"\w+:", line)}
+    assert {"motion", "audio", "out", "fps", "max_seconds", "size", "title"} <= listed, result.stdout
+
+
+def test_a_multirun_renders_each_job_into_its_own_folder(ffmpeg, positions, tmp_path, capsys):
+    sources = [tmp_path / "a.npy", tmp_path / "b.npy"]
+    for source in sources:
+        np.save(source, positions[:20])
+    arguments = [
+        "-m",
+        f"motion={sources[0]},{sources[1]}",
+        "size=320x160",
+        f"paths.log_dir={tmp_path / 'log'}",
+    ]
+    assert main(arguments) == 0
+    videos = sorted((tmp_path / "log").glob("rendered/multiruns/*/*/*/*.mp4"))
+    assert [v.name for v in videos] == ["a.mp4", "b.mp4"] and videos[0].parent != videos[1].parent
+    assert capsys.readouterr().out.split() == [str(v) for v in videos]
+    assert probe(ffmpeg, videos[1])["video"] == ("h264", 320, 160)
+
+
+def test_the_motion_file_given_first_may_hold_commas_quotes_and_spaces(ffmpeg, positions, tmp_path, capsys):
+    source = tmp_path / "take 1, it's [left].npy"
+    np.save(source, positions[:20])
+    assert main([str(source), "size=320x160"]) == 0
+    assert capsys.readouterr().out.strip() == str(source.with_suffix(".mp4"))

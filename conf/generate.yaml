@@ -1,0 +1,43 @@
+# Entry config of generate.py (gesture_lit/generate.py): gestures for any speech file with a trained run.
+# Each sample k writes <wav name>_sample<k>.npy (T x 33 positions, file units, 20 fps), .bvh (the full
+# skeleton, by inverse kinematics) and, with video, .mp4 (stick figure with the speech as sound track).
+defaults:
+  - paths: default
+  - hydra: command
+  # The noise kind: noise=repeat (one vector per utterance) or noise=variating (Algorithm 2); not given,
+  # the checkpoint's. Only the kind is taken from conf/noise/: F and p_repeat below stay the checkpoint's
+  # unless given.
+  - noise: null
+  - _self_
+
+task_name: generated
+
+# The trained model: a run folder (its checkpoints/<which>.ckpt, or for a run that reused a trained model,
+# the store entry its metrics.json names) or a .ckpt file. null: the newest checkpoints/<which>.ckpt under
+# `outputs`, or where there is none the model shipped inside the package (gesture_lit/pretrained/).
+ckpt: null
+which: last          # last | best (the best dev KDE of the run)
+outputs: ${paths.log_dir}   # where ckpt=null looks for runs
+# The speech (required): a WAV file (any sample rate, mono or stereo), or a folder: every .wav in it, sorted.
+audio: ???
+noise:
+  F: null            # chunk length in frames of variating noise (Algorithm 2); null: the checkpoint's
+  p_repeat: null     # probability that a chunk repeats the previous chunk's vector; null: the checkpoint's
+seed: 0              # sample k uses generation seed seed + k
+samples: 3           # samples per speech file
+# Folder of the samples. null: ${paths.log_dir}/generated/<wav name>, in a multirun the job's own folder.
+out: null
+# BVH skeleton the samples are exported onto; null: the one stored in the checkpoint (the run's training data).
+template: null
+# Also write an .mp4 per sample; null: where the video writer (the `video` extra, imageio-ffmpeg) is
+# installed, with a one-line note where it is not.
+video: null
+
+hydra:
+  help:
+    header: |
+      generate.py: gestures for any speech file with a trained run (.npy, .bvh and .mp4 per sample).
+        python generate.py audio=speech.wav                     # 3 samples from the newest run
+        python generate.py ckpt=<run folder or .ckpt> audio=<wav or folder> noise=variating noise.F=40
+        python generate.py -m audio=a.wav,b.wav seed=0,1 samples=1   # four jobs, each in its own folder
+      noise=repeat | variating chooses the noise kind (not given: the checkpoint's).

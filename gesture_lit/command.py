@@ -1,0 +1,97 @@
+"""What the Hydra commands beside train.py share: generate.py (`gesture_lit.generate`) and
+`python -m gesture_lit.render` (`gesture_lit.render`).
+
+Each is a `@hydra.main` app on a config in `conf/` (`CONFIG_DIR`), so it has `--help`, `--cfg job`, tab
+completion, train.py's override grammar and multirun (`-m`); `conf/hydra/command.yaml` holds their Hydra
+settings. `main(argv)` of each runs the app through `run_app` and returns the exit status:
+
+    0    every file written (their paths printed on stdout, one a line)
+    N    bad input (the command's own status): one line `<command>: <message>` on stderr, no partial outputs;
+         in a multirun the failing job says so and the sweep goes on, the status is N at the end
+    1    Hydra's own report (an unknown key, a missing config option)
+    130  Ctrl-C, 143 SIGTERM: the outputs written so far are removed; a multirun stops
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from gesture_lit import naming
+from gesture_lit.interrupt import TERMINATED_STATUS, Terminated, sigterm_as_interrupt
+
+# The repository's conf/ (the package is installed in place, `pip install -e .`, as the Makefile does).
+CONFIG_DIR = str(Path(__file__).resolve().parent.parent / "conf")
+
+# Status of the failed jobs of the multirun in progress (0: none failed); run_app returns it.
+_failed_status = 0
+
+
+def run_app(app: Callable[[], None], argv: Sequence[str] | None = None) -> int:
+    """Run the `@hydra.main` function `app` on `argv` (default: the process's own arguments) and return
+    the exit status (see the module docstring)."""
+    global _failed_status
+    # Hydra names folders with ${safe_dirname:...}; registered again in case another app replaced it.
+    naming.register_resolvers()
+    saved, _failed_status = sys.argv, 0
+    if argv is not None:
+        sys.argv = [saved[0] if saved else "gesture-lit", *argv]
+    try:
+        app()
+    except SystemExit as stop:
+        if stop.code is None or isinstance(stop.code, int):
+            return stop.code or 0
+        print(stop.code, file=sys.stderr)
+        return 1
+    finally:
+        sys.argv = saved
+    return _failed_status
+
+
+def in_multirun() -> bool:
+    """Whether the job running is one of a multirun's (Hydra's -m)."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    return HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
+
+
+def run_job(
+    work: Callable[[], list[Path]],
+    name: str,
+    bad_input: tuple[type[BaseException], ...],
+    bad_status: int,
+    interrupted: str,
+) -> None:
+    """Run one job of a command: `work()` writes its files and returns their paths, printed on stdout.
+
+    An error of a `bad_input` type is reported in one line `<name>: <message>` and ends a single run with
+    `bad_status`; a multirun records the status and goes on with its next job. Ctrl-C and SIGTERM (raised
+    as `Terminated` while the job runs) print `<name>: <reason>; <interrupted>` and end the process with
+    130 / 143, a multirun included.
+    """
+    global _failed_status
+    try:
+        with sigterm_as_interrupt():
+            written = work()
+    except bad_input as error:
+        print(f"{name}: {' '.join(str(error).split())}", file=sys.stderr)
+        if not in_multirun():
+            raise SystemExit(bad_status) from None
+        _failed_status = bad_status
+        return
+    except KeyboardInterrupt as error:
+        print(f"{name}: {error or 'interrupted'}; {interrupted}", file=sys.stderr)
+        raise SystemExit(TERMINATED_STATUS if isinstance(error, Terminated) else 130) from None
+    for path in written:
+        print(path)
+
+
+def integer(value: object, key: str, error: type[Exception] = ValueError, minimum: int | None = None) -> int:
+    """`value` of the setting `key` as an int (not a bool, not a float), at least `minimum`."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise error(f"{key} takes an integer, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise error(f"{key} must be >= {minimum}, got {value}")
+    return value
