@@ -1,4 +1,5 @@
-"""experiment=paper is exactly the paper's model: every option that is not in the paper is off there."""
+"""experiment=paper is exactly the paper's model: every option that is not in the paper is off there; the data
+group offers only real corpora, each on the shared base."""
 
 from conftest import compose_config
 
@@ -23,3 +24,21 @@ def test_model_options_reach_the_model_config(tmp_path):
     )
     assert cfg.model.skeleton_output is True and cfg.model.ema_decay == 0.99
     assert cfg.model.variety_weight == 2 and cfg.model.lr_generator == 3e-4
+
+
+def test_train_help_offers_only_real_options_of_each_group():
+    """The data options' shared base (conf/data_base.yaml) is not a choice of its own."""
+    from conftest import run_train_script
+
+    result = run_train_script(["--help"], timeout=120)
+    assert result.returncode == 0, result.stderr
+    (data,) = [line for line in result.stdout.splitlines() if line.startswith("data: ")]
+    assert data == "data: folder, synthetic, takeuchi"
+    assert "_base" not in result.stdout
+
+
+def test_every_corpus_option_keeps_the_shared_base(tmp_path):
+    for option in ("synthetic", "folder", "takeuchi"):
+        cfg = compose_config([f"data={option}"], tmp_path, tmp_path / "cache")
+        assert cfg.data._target_ == "gesture_lit.data.datamodule.GestureDataModule"
+        assert cfg.data.fps == 20.0 and len(cfg.data.joints) == 11 and cfg.data.batch_size == 32

@@ -1,7 +1,7 @@
 # Any folder of paired <name>.wav + <name>.bvh files.
 # Usage: python train.py data=folder data.corpus.root=/path [data.corpus.test_list=test.txt]
 defaults:
-  - _base
+  - /data_base@_here_
 corpus:
   _target_: gesture_lit.data.corpus.FolderCorpus
   root: ???

@@ -1,7 +1,7 @@
 # The embedded corpus (gesture_lit/data/synthetic.py): generated on first use into the cache, then read
 # through the same WAV + BVH pipeline as a real corpus. Its p(gesture | speech) is known and multimodal.
 defaults:
-  - _base
+  - /data_base@_here_
 corpus:
   _target_: gesture_lit.data.corpus.SyntheticCorpus
   root: ${paths.cache_dir}/synthetic

@@ -2,7 +2,7 @@
 # Split: train ids 20-1091, test even ids 1092-1182, dev odd ids 1093-1181.
 # Usage: python train.py data=takeuchi data.corpus.root=/path/to/corpus experiment=paper
 defaults:
-  - _base
+  - /data_base@_here_
 corpus:
   _target_: gesture_lit.data.corpus.TakeuchiCorpus
   root: ???

@@ -1,4 +1,6 @@
-# What every corpus shares: the feature pipeline and batching (gesture_lit/data/datamodule.py).
+# What every corpus shares: the feature pipeline and batching (gesture_lit/data/datamodule.py). Each
+# option of the data group (conf/data/*.yaml) starts from it (`- /data_base@_here_`); it lives outside
+# conf/data/ so that it is not offered as a data option of its own.
 _target_: gesture_lit.data.datamodule.GestureDataModule
 cache_dir: ${paths.cache_dir}/features
 # The paper's 11 upper-body joints (33 values a frame); Head_End is the Head's End Site.
