@@ -94,10 +94,15 @@ class ConfigInCheckpoint(L.Callback):
         checkpoint["config"] = self.config
 
 
+def build_loggers(cfg: DictConfig) -> list:
+    """The run's loggers (conf/logger/), e.g. its TensorBoard writer under <run folder>/tb."""
+    return [instantiate(c) for c in (cfg.get("logger") or {}).values() if c is not None]
+
+
 def build_trainer(cfg: DictConfig, model, output_dir: Path) -> L.Trainer:
     callbacks = [instantiate(c) for c in (cfg.get("callbacks") or {}).values() if c is not None]
     callbacks.append(ConfigInCheckpoint(OmegaConf.to_container(cfg, resolve=True)))
-    loggers = [instantiate(c) for c in (cfg.get("logger") or {}).values() if c is not None]
+    loggers = build_loggers(cfg)
     iterations = int(cfg.trainer.max_steps)
     if iterations < 1:
         raise ValueError(f"trainer.max_steps must be >= 1 iteration, got {iterations}")
@@ -429,8 +434,11 @@ def train(cfg: DictConfig) -> dict:
     samples, real = metrics["test"].pop("_samples"), metrics["test"].pop("_real")
     first_seed_samples = samples[next(iter(samples))]
     figures = speed_histogram_figures(first_seed_samples, real, datamodule, metrics["row"])
-    save_figures(figures, output_dir / "figures", trainer)
-    log_clip(samples, real, datamodule, trainer, metrics["row"], output_dir / "figures")
+    # A run that reused a trained model has no trainer: it gets loggers of its own, so that every run of a
+    # sweep (python train.py -m noise.F=20,30) shows in TensorBoard beside the others.
+    loggers = trainer.loggers if trainer is not None else build_loggers(cfg)
+    save_figures(figures, output_dir / "figures", loggers)
+    log_clip(samples, real, datamodule, loggers, metrics["row"], output_dir / "figures")
     metrics["figures"] = sorted(str(p) for p in (output_dir / "figures").glob("*.png"))
     metrics["problems"] = diagnose(metrics, metrics["train"], model.is_generative, cfg.eval.collapse_fraction)
     if metrics["problems"]:
@@ -438,28 +446,45 @@ def train(cfg: DictConfig) -> dict:
     metrics["total_seconds"] = round(time.time() - started, 1)
     write_json_atomic(output_dir / "metrics.json", metrics)
 
-    if trainer is not None:
-        for logger in trainer.loggers:
-            flat = OmegaConf.to_container(cfg, resolve=True)
-            hparams = {k: v for k, v in _flatten(flat).items() if not k.startswith(("paths", "hydra"))}
-            logger.log_hyperparams(
-                hparams,
-                {
-                    "hparam/test_kde": metrics["test"]["kde_mean"],
-                    "hparam/noise_spread": metrics["test"]["noise_spread"],
-                },
-            )
-            # Flush and close: the test figures and the frame strip were added after training ended, and an
-            # event writer left open may drop what it still buffers when the process exits.
-            logger.finalize("success")
+    log_hyperparameters(loggers, cfg, metrics)
     _report(metrics, output_dir)
     return metrics
 
 
-def save_figures(figures: dict, folder: Path, trainer) -> None:
-    """Each figure as folder/speed_<name>.png, and into TensorBoard when the run has a trainer with a logger."""
+def final_metrics(metrics: dict) -> dict:
+    """The run's headline numbers for TensorBoard's HParams tab (tag -> float): test KDE (mean, standard
+    error), the ground truth's, noise and real spread (scaled units), bone-length error (cm), the speed
+    histograms' Hellinger distance and the mode coverage gap; the ones a run lacks are left out."""
+    test, motion = metrics["test"], metrics["test"].get("motion", {})
+    values = {
+        "hparam/test_kde": test.get("kde_mean"),
+        "hparam/test_kde_se": test.get("kde_se"),
+        "hparam/ground_truth_kde": metrics.get("ground_truth", {}).get("kde_mean"),
+        "hparam/noise_spread": test.get("noise_spread"),
+        "hparam/real_spread": test.get("real_spread"),
+        "hparam/bone_length_error": (test.get("bone_length_error") or {}).get("mean"),
+        "hparam/hellinger_all": (motion.get("hellinger") or {}).get("all"),
+        "hparam/mode_tv": motion.get("mode_tv"),
+    }
+    return {k: float(v) for k, v in values.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+
+
+def log_hyperparameters(loggers: list, cfg: DictConfig, metrics: dict) -> None:
+    """The run's resolved settings (flattened, without paths and Hydra's own) with its final metrics, so
+    TensorBoard's HParams tab compares runs side by side; then each logger is closed."""
+    flat = OmegaConf.to_container(cfg, resolve=True)
+    hparams = {k: v for k, v in _flatten(flat).items() if not k.startswith(("paths", "hydra"))}
+    for logger in loggers:
+        logger.log_hyperparams(hparams, final_metrics(metrics))
+        # Flush and close: the test figures and the frame strip were added after training ended, and an
+        # event writer left open may drop what it still buffers when the process exits.
+        logger.finalize("success")
+
+
+def save_figures(figures: dict, folder: Path, loggers: list) -> None:
+    """Each figure as folder/speed_<name>.png, and into the run's TensorBoard loggers."""
     folder.mkdir(parents=True, exist_ok=True)
-    experiments = [getattr(lg, "experiment", None) for lg in (trainer.loggers if trainer is not None else [])]
+    experiments = [getattr(lg, "experiment", None) for lg in loggers]
     for name, figure in figures.items():
         figure.savefig(folder / f"speed_{name}.png", dpi=90)
         for experiment in experiments:
@@ -467,7 +492,7 @@ def save_figures(figures: dict, folder: Path, trainer) -> None:
                 experiment.add_figure(f"test/speed_{name}", figure, global_step=0, close=False)
 
 
-def log_clip(samples: dict, real: list, datamodule, trainer, label: str, folder: Path) -> None:
+def log_clip(samples: dict, real: list, datamodule, loggers: list, label: str, folder: Path) -> None:
     """Frames of the first test utterance, real above two generations (the first two seeds), as
     folder/generated_vs_real.png and a TensorBoard image. Figures never cost a run its results: a failure
     to draw is logged and the run goes on."""
@@ -487,7 +512,7 @@ def log_clip(samples: dict, real: list, datamodule, trainer, label: str, folder:
     except (ValueError, OSError) as error:
         log.warning("no frame strip for this run: %s", error)
         return
-    for logger in trainer.loggers if trainer is not None else []:
+    for logger in loggers:
         experiment = getattr(logger, "experiment", None)
         if hasattr(experiment, "add_image"):
             experiment.add_image("test/generated_vs_real", image, global_step=0, dataformats="HWC")

@@ -135,6 +135,36 @@ def test_runs_differing_only_in_evaluation_settings_share_one_trained_model(tmp_
     assert b["iterations"] == a["iterations"]
     assert not (tmp_path / "b" / "checkpoints").exists()  # nothing was trained in the reusing run
     assert len(list(store.glob("trained/*/model.ckpt"))) == 2
+    # every run, the reusing one included, is in TensorBoard's HParams tab with its settings and results
+    for run, metrics in ((tmp_path / "a", a), (tmp_path / "b", b)):
+        hparams, scalars = tensorboard_hparams(run / "tb")
+        assert hparams["model._target_"] == "gesture_lit.models.gan.GanModule" and hparams["seed"] == 0
+        assert scalars["hparam/test_kde"] == pytest.approx(metrics["test"]["kde_mean"], rel=1e-5)
+        assert {"hparam/noise_spread", "hparam/real_spread", "hparam/bone_length_error"} <= set(scalars)
+    assert tensorboard_hparams(tmp_path / "b" / "tb")[0]["noise.F"] == 20
+
+
+def tensorboard_hparams(folder) -> tuple[dict, dict]:
+    """(the hyper-parameters of the HParams plugin's session, the hparam/ scalars) in a TensorBoard folder."""
+    from tensorboard.backend.event_processing.event_file_loader import EventFileLoader
+    from tensorboard.plugins.hparams import plugin_data_pb2
+
+    hparams, scalars = {}, {}
+    for path in sorted(folder.glob("events.out.tfevents.*")):
+        for event in EventFileLoader(str(path)).Load():
+            for value in event.summary.value:
+                if value.metadata.plugin_data.plugin_name == "hparams" and value.tag.endswith(
+                    "session_start_info"
+                ):
+                    data = plugin_data_pb2.HParamsPluginData.FromString(value.metadata.plugin_data.content)
+                    for key, v in data.session_start_info.hparams.items():
+                        hparams[key] = v.number_value if v.HasField("number_value") else v.string_value
+                elif value.tag.startswith("hparam/"):
+                    scalars[value.tag] = (
+                        value.tensor.float_val[0] if value.HasField("tensor") else value.simple_value
+                    )
+    assert hparams, f"no HParams session in {folder}"
+    return hparams, scalars
 
 
 @pytest.mark.slow
@@ -166,10 +196,10 @@ def test_frame_strips_draw_any_skeleton_and_never_cost_the_results(tmp_path, cap
     datamodule = SimpleNamespace(settings=SimpleNamespace(fps=20.0, joints=joints), parents=[-1, 0, 1, 2])
     rng = np.random.default_rng(0)
     motion = rng.normal(size=(30, 12)).cumsum(axis=0)
-    log_clip({0: [motion], 1: [motion + 1]}, [motion], datamodule, None, "model", tmp_path / "figures")
+    log_clip({0: [motion], 1: [motion + 1]}, [motion], datamodule, [], "model", tmp_path / "figures")
     assert (tmp_path / "figures" / "generated_vs_real.png").stat().st_size > 1000
     # a motion that cannot be drawn (wrong number of columns): a warning, no exception, no figure
-    log_clip({0: [motion[:, :5]]}, [motion[:, :5]], datamodule, None, "model", tmp_path / "other")
+    log_clip({0: [motion[:, :5]]}, [motion[:, :5]], datamodule, [], "model", tmp_path / "other")
     assert "no frame strip" in caplog.text and not (tmp_path / "other").exists()
 
 
