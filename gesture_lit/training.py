@@ -99,7 +99,24 @@ def build_loggers(cfg: DictConfig) -> list:
     return [instantiate(c) for c in (cfg.get("logger") or {}).values() if c is not None]
 
 
+class NoAdvertising(logging.Filter):
+    """Drops Lightning's tips for its paid services ("💡 Tip: For seamless cloud uploads ..."), which it
+    logs on every run."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.msg).startswith("💡 Tip:")
+
+
+def quiet_lightning_tips() -> None:
+    """Install `NoAdvertising` (once) on the loggers Lightning's rank-zero messages go to."""
+    for name in ("lightning.pytorch.utilities.rank_zero", "lightning.fabric.utilities.rank_zero"):
+        lightning_log = logging.getLogger(name)
+        if not any(isinstance(f, NoAdvertising) for f in lightning_log.filters):
+            lightning_log.addFilter(NoAdvertising())
+
+
 def build_trainer(cfg: DictConfig, model, output_dir: Path) -> L.Trainer:
+    quiet_lightning_tips()
     callbacks = [instantiate(c) for c in (cfg.get("callbacks") or {}).values() if c is not None]
     callbacks.append(ConfigInCheckpoint(OmegaConf.to_container(cfg, resolve=True)))
     loggers = build_loggers(cfg)

@@ -167,6 +167,30 @@ def tensorboard_hparams(folder) -> tuple[dict, dict]:
     return hparams, scalars
 
 
+def test_lightning_prints_no_advertising(tmp_path, capfd, caplog):
+    import logging
+
+    import lightning as L
+    from lightning.pytorch.loggers import TensorBoardLogger
+
+    from gesture_lit.training import NoAdvertising, quiet_lightning_tips
+
+    def tips(**trainer_options) -> str:
+        with caplog.at_level(logging.INFO):
+            L.Trainer(logger=TensorBoardLogger(tmp_path), enable_progress_bar=False, **trainer_options)
+        said = capfd.readouterr().err + caplog.text
+        caplog.clear()
+        return "\n".join(line for line in said.splitlines() if "Tip:" in line)
+
+    for name in ("lightning.pytorch.utilities.rank_zero", "lightning.fabric.utilities.rank_zero"):
+        for f in [f for f in logging.getLogger(name).filters if isinstance(f, NoAdvertising)]:
+            logging.getLogger(name).removeFilter(f)
+    if not tips():
+        pytest.skip("this Lightning release advertises nothing")
+    quiet_lightning_tips()
+    assert tips() == ""
+
+
 @pytest.mark.slow
 def test_a_failing_multirun_job_is_recorded_and_the_sweep_goes_on(tmp_path, shared_cache):
     result = run_train_script(
