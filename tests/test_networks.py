@@ -206,10 +206,10 @@ def test_masked_mean_gradient_only_on_real_frames():
 
 @pytest.mark.parametrize("length_quantum", [1, 4, 16])
 def test_length_buckets_give_the_same_outputs_and_gradients_as_one_padded_batch(length_quantum):
-    from gesture_lit.models.networks import _MaskedBiLSTM
+    from gesture_lit.models.lstm import MaskedBiLSTM
 
     torch.manual_seed(0)
-    lstm = _MaskedBiLSTM(5, 7, num_layers=2, dropout=0.0, bucket_unit=2, length_quantum=length_quantum)
+    lstm = MaskedBiLSTM(5, 7, num_layers=2, dropout=0.0, bucket_unit=2, length_quantum=length_quantum)
     lengths = torch.tensor([9, 3, 14, 1, 7, 14, 2, 11, 5, 6])
     x = torch.randn(len(lengths), 14, 5)
     results = {}
@@ -232,7 +232,7 @@ def test_length_buckets_give_the_same_outputs_and_gradients_as_one_padded_batch(
 
 
 def test_plan_buckets_splits_only_where_padding_costs_more_than_a_call():
-    from gesture_lit.models.networks import plan_buckets
+    from gesture_lit.models.lstm import plan_buckets
 
     assert plan_buckets((64,) * 32, 650) == (32,)  # equal lengths: one bucket
     # 8 long and 8 short: one bucket pads 8 * 400 frames, more than one more call costs
