@@ -249,3 +249,21 @@ def test_eval_checkpoint_best_evaluates_the_best_dev_checkpoint(tmp_path, shared
         from gesture_lit.training import select_checkpoint
 
         select_checkpoint(best, tmp_path, "first")
+
+
+def test_sample_distances_are_the_validation_and_the_evaluation_formulas():
+    """One function for validation (one seed and a second draw) and the evaluation (every seed)."""
+    from gesture_lit.eval.evaluate import sample_distances
+
+    rng = np.random.default_rng(0)
+    real, first, second, third = (rng.normal(size=(50, 33)) * 10 for _ in range(4))
+    one = sample_distances([first], real, second=second)
+    assert one["mse"] == float(np.mean((first - real) ** 2))
+    assert one["noise_spread"] == float(np.mean(np.abs(first - second)))
+    assert one["real_spread"] == float(np.mean(np.abs(real - real.mean(axis=0))))
+    several = sample_distances([first, second, third], real)
+    assert several["mse"] == pytest.approx(
+        np.mean([np.mean((g - real) ** 2) for g in (first, second, third)])
+    )
+    assert several["noise_spread"] == one["noise_spread"]
+    assert sample_distances([first], real)["noise_spread"] == 0.0

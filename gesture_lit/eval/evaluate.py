@@ -7,7 +7,8 @@ error against the training data's links (`gesture_lit.skeleton`) and the motion 
 dynamics, diversity; on the embedded corpus mode coverage and speech timing). `evaluate_model` generates with
 a model and scores; `reference_scores` scores what brackets a model (the corpus's true sampler, and real
 motion assigned to the wrong speech). A new metric goes into `score_samples` (or `motion_measures`) and is
-then reported for every model and reference.
+then reported for every model and reference. `sample_distances` (squared error, noise and real spread) is
+shared with dev-set validation (`gesture_lit.models.base`), so both compute them alike.
 """
 
 from __future__ import annotations
@@ -132,6 +133,29 @@ def _split_loader(datamodule, split: str):
     return datamodule.test_dataloader() if split == "test" else datamodule.val_dataloader()
 
 
+def sample_distances(
+    generated: Sequence[np.ndarray], real: np.ndarray, second: np.ndarray | None = None
+) -> dict[str, float]:
+    """How far generations lie from the real frames, and from each other: used by validation
+    (`GestureModule`, one seed) and by `score_samples` (every evaluation seed).
+
+    generated: the (N, D) frames of each generation seed, aligned with the real frames `real` (N, D).
+    second: another generation of the same speech with other noise, compared with generated[0]; default
+        generated[1] where there is one.
+    Returns, in the frames' units: "mse", the mean squared error averaged over the generations;
+    "real_spread", the real frames' mean absolute deviation from their mean (the scale of the next);
+    "noise_spread", the mean absolute difference between generated[0] and the second generation (0 without
+    one; 0 for a deterministic model).
+    """
+    if second is None and len(generated) > 1:
+        second = generated[1]
+    return {
+        "mse": float(np.mean([(frames - real) ** 2 for frames in generated])),
+        "real_spread": float(np.mean(np.abs(real - real.mean(axis=0)))),
+        "noise_spread": 0.0 if second is None else float(np.mean(np.abs(generated[0] - second))),
+    }
+
+
 def score_samples(
     samples: dict[int, list[np.ndarray]], real: list[np.ndarray], datamodule, split: str
 ) -> dict:
@@ -149,7 +173,6 @@ def score_samples(
         for seed in seeds
     ]
     kde = average_scores(scores)
-    first = np.concatenate(samples[seeds[0]])
     parents = datamodule.parents
     result = {
         "split": split,
@@ -159,16 +182,11 @@ def score_samples(
         "kde_se": kde["se"],
         "kde_per_seed": [float(s.mean) for s in scores],
         "kde_bandwidths": [float(s.bandwidth) for s in scores],
-        "mse": float(np.mean([(np.concatenate(samples[s]) - real_frames) ** 2 for s in seeds])),
-        "real_spread": float(np.mean(np.abs(real_frames - real_frames.mean(axis=0)))),
-        "noise_spread": 0.0,
+        **sample_distances([np.concatenate(samples[seed]) for seed in seeds], real_frames),
         "bone_length_error": bone_length_error(
             [m for seed in seeds for m in samples[seed]], parents, datamodule.reference_link_lengths()
         ),
     }
-    if len(seeds) > 1:
-        second = np.concatenate(samples[seeds[1]])
-        result["noise_spread"] = float(np.mean(np.abs(first - second)))
     result["motion"] = motion_measures(samples, real, datamodule, split)
     return result
 

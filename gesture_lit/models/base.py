@@ -17,9 +17,9 @@ declares `steps_per_iteration` and the training script converts an iteration bud
 from __future__ import annotations
 
 import lightning as L
-import numpy as np
 import torch
 
+from gesture_lit.eval.evaluate import sample_distances
 from gesture_lit.eval.kde import kde_log_likelihood
 from gesture_lit.models.networks import length_mask
 from gesture_lit.skeleton import bone_length_error
@@ -92,12 +92,13 @@ class GestureModule(L.LightningModule):
             error = bone_length_error([generated], datamodule.parents, datamodule.reference_link_lengths())
             bones = {"val/bone_error_mean": error["mean"], "val/bone_error_p95": error["p95"]}
         score = kde_log_likelihood(generated, real, n_sequences=n_sequences)
+        distances = sample_distances([generated], real, second=second)
         metrics = {
             "val/kde": float(score.mean),
             "val/kde_bandwidth": float(score.bandwidth),
-            "val/mse": float(np.mean((generated - real) ** 2)),
-            "val/noise_spread": float(np.mean(np.abs(generated - second))),
-            "val/real_spread": float(np.mean(np.abs(real - real.mean(axis=0)))),
+            "val/mse": distances["mse"],
+            "val/noise_spread": distances["noise_spread"],
+            "val/real_spread": distances["real_spread"],
             **bones,
         }
         self.log_dict(metrics, prog_bar=False)
