@@ -86,12 +86,3 @@ def run_job(
         raise SystemExit(TERMINATED_STATUS if isinstance(error, Terminated) else 130) from None
     for path in written:
         print(path)
-
-
-def integer(value: object, key: str, error: type[Exception] = ValueError, minimum: int | None = None) -> int:
-    """`value` of the setting `key` as an int (not a bool, not a float), at least `minimum`."""
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise error(f"{key} takes an integer, got {value!r}")
-    if minimum is not None and value < minimum:
-        raise error(f"{key} must be >= {minimum}, got {value}")
-    return value

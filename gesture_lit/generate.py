@@ -26,7 +26,8 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from gesture_lit.command import CONFIG_DIR, in_multirun, integer, run_app, run_job
+from gesture_lit.checks import check_integer
+from gesture_lit.command import CONFIG_DIR, in_multirun, run_app, run_job
 from gesture_lit.data.features import load_sound, mfcc_from_sound, prosody_from_sound
 
 
@@ -221,7 +222,7 @@ def noise_settings(cfg: DictConfig) -> tuple[str | None, int | None, float | Non
     noise = cfg.get("noise") or {}
     kind, chunk, p_repeat = noise.get("kind"), noise.get("F"), noise.get("p_repeat")
     if chunk is not None:
-        chunk = integer(chunk, "noise.F", GenerateError, minimum=1)
+        chunk = check_integer(chunk, "noise.F", 1, error=GenerateError)
     if p_repeat is not None:
         if isinstance(p_repeat, bool) or not isinstance(p_repeat, (int, float)) or not 0.0 <= p_repeat <= 1.0:
             raise GenerateError(f"noise.p_repeat must be a probability from 0 to 1, got {p_repeat!r}")
@@ -236,8 +237,8 @@ def run(cfg: DictConfig) -> list[Path]:
         raise GenerateError("audio=<wav file or folder> is required")
     wavs = speech_files(cfg.audio)
     kind, chunk, p_repeat = noise_settings(cfg)
-    seed = integer(cfg.seed, "seed", GenerateError)
-    samples = integer(cfg.samples, "samples", GenerateError, minimum=1)
+    seed = check_integer(cfg.seed, "seed", None, error=GenerateError)
+    samples = check_integer(cfg.samples, "samples", 1, error=GenerateError)
     video = want_video(cfg.video)
     # checked before any work is done, made once there is output
     outs = [output_folder(cfg.out, wav, Path(cfg.paths.log_dir)) for wav in wavs]

@@ -13,9 +13,11 @@ All sampling goes through an optional `torch.Generator`, so a seeded generator g
 
 import math
 from collections.abc import Sequence
-from numbers import Integral, Real
+from numbers import Real
 
 import torch
+
+from gesture_lit.checks import check_integer
 
 NOISE_KINDS = ("repeat", "variating")
 
@@ -25,12 +27,6 @@ def _sample_device(generator: torch.Generator | None, device: torch.device | str
     if generator is not None:
         return generator.device
     return torch.device(device) if device is not None else torch.device("cpu")
-
-
-def _check_positive_int(name: str, value, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, Integral) or value < minimum:
-        raise ValueError(f"noise.py: {name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 def _check_probability(name: str, value) -> float:
@@ -46,8 +42,8 @@ def repeat_noise(
     device: torch.device | str | None = None,
 ) -> torch.Tensor:
     """(batch_size, noise_dim) standard-normal noise: one z per sequence, repeated over time by the model."""
-    batch_size = _check_positive_int("batch_size", batch_size)
-    noise_dim = _check_positive_int("noise_dim", noise_dim)
+    batch_size = check_integer(batch_size, "batch_size", where="noise.py")
+    noise_dim = check_integer(noise_dim, "noise_dim", where="noise.py")
     z = torch.randn(batch_size, noise_dim, generator=generator, device=_sample_device(generator, device))
     return z.to(device) if device is not None else z
 
@@ -70,9 +66,9 @@ def variating_noise(
         generator: optional torch.Generator for reproducible draws.
         device: where the result goes (sampling happens on the generator's device).
     """
-    n_frames = _check_positive_int("n_frames", n_frames)
-    noise_dim = _check_positive_int("noise_dim", noise_dim)
-    chunk_frames = _check_positive_int("chunk_frames", chunk_frames)
+    n_frames = check_integer(n_frames, "n_frames", where="noise.py")
+    noise_dim = check_integer(noise_dim, "noise_dim", where="noise.py")
+    chunk_frames = check_integer(chunk_frames, "chunk_frames", where="noise.py")
     p_repeat = _check_probability("p_repeat", p_repeat)
 
     n_chunks = math.ceil(n_frames / chunk_frames)
@@ -102,7 +98,7 @@ def _lengths_list(lengths: torch.Tensor | Sequence[int]) -> list[int]:
     if not values:
         raise ValueError("noise.py: lengths is empty (need at least one sequence)")
     for i, n in enumerate(values):
-        _check_positive_int(f"lengths[{i}]", n)
+        check_integer(n, f"lengths[{i}]", where="noise.py")
     return [int(n) for n in values]
 
 
@@ -121,10 +117,10 @@ def variating_noise_batch(
     `lengths` when it is a tensor.
     """
     values = _lengths_list(lengths)
-    noise_dim = _check_positive_int("noise_dim", noise_dim)
+    noise_dim = check_integer(noise_dim, "noise_dim", where="noise.py")
     if max_len is None:
         max_len = max(values)
-    elif _check_positive_int("max_len", max_len) < max(values):
+    elif check_integer(max_len, "max_len", where="noise.py") < max(values):
         raise ValueError(f"noise.py: max_len={max_len} is shorter than the longest length {max(values)}")
     device = lengths.device if isinstance(lengths, torch.Tensor) else None
 

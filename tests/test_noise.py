@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 import torch
 
@@ -170,3 +171,17 @@ def test_make_noise_dispatch():
     assert len(repeat_flags(v[1], 5)) == 5 and not any(repeat_flags(v[1], 5))
     with pytest.raises(ValueError, match="repeat, variating"):
         make_noise("gaussian", lengths, 10)
+
+
+def test_one_integer_check_serves_noise_kde_and_the_commands():
+    from gesture_lit.checks import check_integer
+    from gesture_lit.eval.kde import kde_log_likelihood
+
+    assert check_integer(np.int64(3), "n") == 3 and check_integer(-2, "seed", None) == -2
+    for bad in (0, 1.0, True, "2"):
+        with pytest.raises(ValueError, match=r"^noise.py: n_frames must be an integer >= 1, got "):
+            variating_noise(bad, 4)
+    with pytest.raises(ValueError, match=r"^n_sequences must be an integer >= 1, got 0$"):
+        kde_log_likelihood(np.zeros((4, 2)), np.zeros((4, 2)), n_sequences=0)
+    with pytest.raises(KeyError, match="seed must be an integer, got 'x'"):
+        check_integer("x", "seed", None, error=KeyError)

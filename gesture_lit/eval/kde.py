@@ -27,6 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from gesture_lit.checks import check_integer
+
 DEFAULT_BANDWIDTHS = np.logspace(-1, 1, 20)
 DEFAULT_BANDWIDTHS.setflags(write=False)
 
@@ -74,15 +76,9 @@ def _check_bandwidths(bandwidths) -> np.ndarray:
     return array
 
 
-def _check_positive_int(value, name: str, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name}: expected an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
 def _rows_per_chunk(n_train: int, device: torch.device, dtype: torch.dtype, chunk_size) -> int:
     if chunk_size is not None:
-        return _check_positive_int(chunk_size, "chunk_size")
+        return check_integer(chunk_size, "chunk_size")
     budget = GPU_BLOCK_BYTES if device.type == "cuda" else CPU_BLOCK_BYTES
     itemsize = torch.empty((), dtype=dtype).element_size()
     return max(1, budget // (n_train * itemsize))
@@ -174,7 +170,7 @@ def select_bandwidth(
     """
     samples = _check_frames(samples, "samples")
     bandwidths = _check_bandwidths(bandwidths)
-    n_folds = _check_positive_int(n_folds, "n_folds", minimum=2)
+    n_folds = check_integer(n_folds, "n_folds", minimum=2)
     n, dim = samples.shape
     if n < n_folds:
         raise ValueError(f"samples: {n} frames cannot be split into n_folds={n_folds} cross-validation folds")
@@ -218,7 +214,7 @@ def kde_log_likelihood(
         raise ValueError(
             f"real has {real.shape[1]} features per frame but generated has {generated.shape[1]}"
         )
-    n_sequences = _check_positive_int(n_sequences, "n_sequences")
+    n_sequences = check_integer(n_sequences, "n_sequences")
     bandwidth, _ = select_bandwidth(generated, bandwidths, n_folds, device, dtype=dtype)
     per_frame = kde_log_density(generated, real, bandwidth, device, dtype=dtype)
     return KdeScore(
