@@ -39,6 +39,7 @@ from gesture_lit.eval.evaluate import (
     reference_scores,
     speed_histogram_figures,
 )
+from gesture_lit.eval.table import row_name
 from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.base import TrainingDiverged
 from gesture_lit.skeleton import links
@@ -224,13 +225,11 @@ def file_lock(path: Path):
 
 
 def table_row(cfg: DictConfig, model) -> str:
-    """The Table 1 row a run scores: Baseline, CGAN*, Unrolled-CGAN*, Proposed (F=..)** (or CGAN (F=..)**)."""
+    """The Table 1 row a run scores (`gesture_lit.eval.table.row_name`), from the model it evaluates."""
     if not model.is_generative:
-        return "Baseline"
-    unrolled = model.hparams.unroll_steps > 0
-    if model.hparams.eval_noise == "variating":
-        return f"{'Proposed' if unrolled else 'CGAN'} (F={model.hparams.chunk_frames})**"
-    return "Unrolled-CGAN*" if unrolled else "CGAN*"
+        return row_name(False, False, False)
+    hparams = model.hparams
+    return row_name(True, hparams.unroll_steps > 0, hparams.eval_noise == "variating", hparams.chunk_frames)
 
 
 def reuse_allowed(cfg: DictConfig) -> bool:

@@ -171,6 +171,34 @@ def test_the_row_is_derived_from_the_overrides_when_metrics_lacks_it(tmp_path, o
     assert named[row]["paper"] == PAPER_TABLE1.get(row)
 
 
+ROWS_OF_OVERRIDES = [
+    (["model=cgan", "seed=3"], "CGAN*"),
+    (["model=baseline"], "Baseline"),
+    (["model=baseline", "noise=variating"], "Baseline"),
+    (["model=unrolled_cgan"], "Unrolled-CGAN*"),
+    (["model=proposed", "noise.F=30"], "Proposed (F=30)**"),
+    (["model=unrolled_cgan", "noise=variating", "noise.F=50"], "Proposed (F=50)**"),
+    (["experiment=tiny"], "Proposed (F=40)**"),
+    (["model=cgan", "noise=variating", "noise.F=20"], "CGAN (F=20)**"),
+]
+
+
+@pytest.mark.parametrize("overrides, row", ROWS_OF_OVERRIDES)
+def test_a_run_and_its_overrides_name_the_same_row(tmp_path, overrides, row):
+    """training.table_row (from the model a run builds) and row_from_overrides (from a job's overrides) are
+    one namer: they agree for every model config."""
+    from types import SimpleNamespace
+
+    from conftest import compose_config
+    from hydra.utils import get_class
+
+    from gesture_lit.training import table_row
+
+    cfg = compose_config(overrides, tmp_path, tmp_path / "cache")
+    model = SimpleNamespace(is_generative=get_class(cfg.model._target_).is_generative, hparams=cfg.model)
+    assert table_row(cfg, model) == table.row_from_overrides(overrides) == row
+
+
 def test_unknown_rows_come_after_the_paper_rows(tmp_path):
     write_job(tmp_path, 0, ["model=my_gan"], metrics_for(None, -1.0))
     write_job(tmp_path, 1, ["model=cgan"], metrics_for(None, -2.0))

@@ -51,9 +51,15 @@ ROW_ORDER = ["Ground Truth", *REFERENCE_ROWS, *list(PAPER_TABLE1)[1:]]
 MISSING_METRICS = "no metrics.json (the job was killed or crashed before writing it)"
 NO_JOB = "no job folder scores this row"
 
-# Rows by model config name; `model=proposed` (and `unrolled_cgan` generating with variating noise, which is
-# the same model) gets "Proposed (F=<noise.F>)**".
-MODEL_ROWS = {"baseline": "Baseline", "cgan": "CGAN*", "unrolled_cgan": "Unrolled-CGAN*"}
+# What each model config is, for naming its row (`row_name`): config name -> (generative, unrolled,
+# generates with variating noise whatever noise= says). `unrolled_cgan` generating with variating noise is the
+# proposed model.
+MODEL_CONFIGS = {
+    "baseline": (False, False, False),
+    "cgan": (True, False, False),
+    "unrolled_cgan": (True, True, False),
+    "proposed": (True, True, True),
+}
 DEFAULT_MODEL = "proposed"  # conf/train.yaml's default, for a job whose overrides do not name a model
 DEFAULT_F = "40"  # conf/noise/*.yaml's default chunk length
 
@@ -118,6 +124,18 @@ def read_overrides(folder: Path) -> list[str]:
     return overrides
 
 
+def row_name(generative: bool, unrolled: bool, variating: bool, F: object = None) -> str:
+    """The Table 1 row of a model: "Baseline" (deterministic), "CGAN*" / "Unrolled-CGAN*" (one noise vector per
+    utterance), "Proposed (F=<F>)**" (unrolled, variating noise with chunks of F frames) or "CGAN (F=<F>)**"
+    (not a paper row). The one row namer: `gesture_lit.training.table_row` names a run's row from its model,
+    `row_from_overrides` a job's from its overrides."""
+    if not generative:
+        return "Baseline"
+    if variating:
+        return f"{'Proposed' if unrolled else 'CGAN'} (F={F})**"
+    return "Unrolled-CGAN*" if unrolled else "CGAN*"
+
+
 def row_from_overrides(overrides: list[str]) -> str:
     """The Table 1 row a job scores, from its Hydra overrides (for metrics.json files without "row").
 
@@ -132,15 +150,11 @@ def row_from_overrides(overrides: list[str]) -> str:
         if sep and not key.startswith("~"):
             values[key] = value
     model = values.get("model", DEFAULT_MODEL)
-    variating = values.get("noise") == "variating" or values.get("noise.kind") == "variating"
-    F = values.get("noise.F", DEFAULT_F)
-    if model == "proposed" or (model == "unrolled_cgan" and variating):
-        return f"Proposed (F={F})**"
-    if model == "cgan" and variating:
-        return f"CGAN (F={F})**"  # not a paper row; named as gesture_lit.training.table_row names it
-    if model in MODEL_ROWS:
-        return MODEL_ROWS[model]
-    return f"model={model}"
+    if model not in MODEL_CONFIGS:
+        return f"model={model}"
+    generative, unrolled, always_variating = MODEL_CONFIGS[model]
+    variating = always_variating or "variating" in (values.get("noise"), values.get("noise.kind"))
+    return row_name(generative, unrolled, variating, values.get("noise.F", DEFAULT_F))
 
 
 def _failure_reason(metrics: dict) -> str:
