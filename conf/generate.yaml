@@ -34,6 +34,8 @@ template: null
 video: null
 
 hydra:
+  job:
+    name: generate
   help:
     header: |
       generate.py: gestures for any speech file with a trained run (.npy, .bvh and .mp4 per sample).

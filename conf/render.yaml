@@ -21,6 +21,8 @@ size: 960x480      # width x height in pixels, both even (the H.264 encoder need
 title: null        # shown above the figure; null: the motion file's name
 
 hydra:
+  job:
+    name: render
   help:
     header: |
       python -m gesture_lit.render: a stick-figure video (.mp4, with sound) of a .npy or .bvh motion.

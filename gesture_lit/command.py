@@ -18,6 +18,9 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+import hydra
+from omegaconf import DictConfig
+
 from gesture_lit import naming
 from gesture_lit.interrupt import TERMINATED_STATUS, Terminated, sigterm_as_interrupt
 
@@ -86,3 +89,20 @@ def run_job(
         raise SystemExit(TERMINATED_STATUS if isinstance(error, Terminated) else 130) from None
     for path in written:
         print(path)
+
+
+def command_app(
+    config_name: str,
+    work: Callable[[DictConfig], list[Path]],
+    bad_input: tuple[type[BaseException], ...],
+    bad_status: int,
+    interrupted: str,
+) -> Callable[[], None]:
+    """The `@hydra.main` app on `conf/<config_name>.yaml` whose every job runs `work(cfg)` through `run_job`
+    (reports named `config_name`)."""
+
+    def job(cfg: DictConfig) -> None:
+        run_job(lambda: work(cfg), config_name, bad_input, bad_status, interrupted)
+
+    job.__doc__ = f"One {config_name} job (a multirun runs one per combination of the values swept)."
+    return hydra.main(version_base="1.3", config_path=CONFIG_DIR, config_name=config_name)(job)

@@ -21,13 +21,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import hydra
 import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.checks import check_integer
-from gesture_lit.command import CONFIG_DIR, in_multirun, run_app, run_job
+from gesture_lit.command import command_app, in_multirun, run_app
 from gesture_lit.data.features import load_sound, mfcc_from_sound, prosody_from_sound
 
 
@@ -292,16 +291,9 @@ def run(cfg: DictConfig) -> list[Path]:
     return written
 
 
-@hydra.main(version_base="1.3", config_path=CONFIG_DIR, config_name="generate")
-def app(cfg: DictConfig) -> None:
-    """One generation job (a multirun runs one per combination of the values swept)."""
-    run_job(
-        lambda: run(cfg),
-        "generate",
-        bad_input=(GenerateError, FileNotFoundError, ValueError),
-        bad_status=2,
-        interrupted="partial outputs removed",
-    )
+# Bad input: these errors, reported in one line, exit status 2; interrupted: the outputs so far are removed.
+BAD_INPUT = (GenerateError, FileNotFoundError, ValueError)
+app = command_app("generate", run, BAD_INPUT, 2, "partial outputs removed")
 
 
 def main(argv: list[str] | None = None) -> int:

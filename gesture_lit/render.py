@@ -30,14 +30,13 @@ import uuid
 from collections.abc import Sequence
 from pathlib import Path
 
-import hydra
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from omegaconf import DictConfig, OmegaConf
 from tqdm.auto import tqdm
 
-from gesture_lit.command import CONFIG_DIR, in_multirun, run_app, run_job
+from gesture_lit.command import command_app, in_multirun, run_app
 from gesture_lit.data.bvh import Bvh, forward_kinematics, load_bvh, resample
 from gesture_lit.data.synthetic import UPPER_BODY_JOINTS
 from gesture_lit.export import as_joint_frames
@@ -420,16 +419,8 @@ def render_command(cfg: DictConfig) -> list[Path]:
     return [out]
 
 
-@hydra.main(version_base="1.3", config_path=CONFIG_DIR, config_name="render")
-def app(cfg: DictConfig) -> None:
-    """One render job (a multirun runs one per combination of the values swept)."""
-    run_job(
-        lambda: render_command(cfg),
-        "render",
-        bad_input=(ValueError, OSError, RuntimeError),
-        bad_status=1,
-        interrupted="no video written",
-    )
+# Bad input: these errors, reported in one line, exit status 1; interrupted: the temporary video is removed.
+app = command_app("render", render_command, (ValueError, OSError, RuntimeError), 1, "no video written")
 
 
 def _as_override(path: str) -> str:
