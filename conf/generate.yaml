@@ -10,6 +10,7 @@ defaults:
   - noise: null
   - _self_
 
+# Names the folder of a multirun's jobs: ${paths.log_dir}/<task_name>/multiruns/ (conf/hydra/command.yaml).
 task_name: generated
 
 # The trained model: a run folder (its checkpoints/<which>.ckpt, or for a run that reused a trained model,

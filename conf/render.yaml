@@ -5,6 +5,7 @@ defaults:
   - hydra: command
   - _self_
 
+# Names the folder of a multirun's jobs: ${paths.log_dir}/<task_name>/multiruns/ (conf/hydra/command.yaml).
 task_name: rendered
 
 # The motion (required; `python -m gesture_lit.render <file>` is short for motion=<file>): a .npy of (T, 33)
