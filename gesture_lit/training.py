@@ -40,7 +40,7 @@ from gesture_lit.eval.evaluate import (
     reference_scores,
     speed_histogram_figures,
 )
-from gesture_lit.eval.table import KEPT_D_STEPS_ROW, OFFICIAL_SCHEDULE_ROW, VARIATING_TRAINING_ROW
+from gesture_lit.eval.table import row_name
 from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.base import TrainingDiverged
 from gesture_lit.skeleton import links
@@ -96,10 +96,32 @@ class ConfigInCheckpoint(L.Callback):
         checkpoint["config"] = self.config
 
 
+def build_loggers(cfg: DictConfig) -> list:
+    """The run's loggers (conf/logger/), e.g. its TensorBoard writer under <run folder>/tb."""
+    return [instantiate(c) for c in (cfg.get("logger") or {}).values() if c is not None]
+
+
+class NoAdvertising(logging.Filter):
+    """Drops Lightning's tips for its paid services ("💡 Tip: For seamless cloud uploads ..."), which it
+    logs on every run."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.msg).startswith("💡 Tip:")
+
+
+def quiet_lightning_tips() -> None:
+    """Install `NoAdvertising` (once) on the loggers Lightning's rank-zero messages go to."""
+    for name in ("lightning.pytorch.utilities.rank_zero", "lightning.fabric.utilities.rank_zero"):
+        lightning_log = logging.getLogger(name)
+        if not any(isinstance(f, NoAdvertising) for f in lightning_log.filters):
+            lightning_log.addFilter(NoAdvertising())
+
+
 def build_trainer(cfg: DictConfig, model, output_dir: Path) -> L.Trainer:
+    quiet_lightning_tips()
     callbacks = [instantiate(c) for c in (cfg.get("callbacks") or {}).values() if c is not None]
     callbacks.append(ConfigInCheckpoint(OmegaConf.to_container(cfg, resolve=True)))
-    loggers = [instantiate(c) for c in (cfg.get("logger") or {}).values() if c is not None]
+    loggers = build_loggers(cfg)
     iterations = int(cfg.trainer.max_steps)
     if iterations < 1:
         raise ValueError(f"trainer.max_steps must be >= 1 iteration, got {iterations}")
@@ -213,22 +235,14 @@ def file_lock(path: Path):
 
 
 def table_row(cfg: DictConfig, model) -> str:
-    """The Table 1 row a run scores: Baseline, CGAN*, Unrolled-CGAN*, Proposed (F=..)** (or CGAN (F=..)**),
-    or an ablation row (`gesture_lit.eval.table`): unroll_style=kept is "CGAN (k D steps kept)",
-    unroll_style=official "Unrolled-CGAN (official schedule)", and the proposed model trained with variating
-    noise "Proposed (F=.., trained with variating noise)"."""
+    """The Table 1 row a run scores (`gesture_lit.eval.table.row_name`), from the model it evaluates."""
     if not model.is_generative:
-        return "Baseline"
-    hparams = model.hparams
-    unrolled = hparams.unroll_steps > 0
-    if unrolled and hparams.unroll_style in ("kept", "official"):
-        name = KEPT_D_STEPS_ROW if hparams.unroll_style == "kept" else OFFICIAL_SCHEDULE_ROW
-        return name if hparams.eval_noise == "repeat" else f"{name} (F={hparams.chunk_frames})**"
-    if hparams.eval_noise == "variating":
-        if unrolled and hparams.train_noise == "variating":
-            return VARIATING_TRAINING_ROW.format(F=hparams.chunk_frames)
-        return f"{'Proposed' if unrolled else 'CGAN'} (F={hparams.chunk_frames})**"
-    return "Unrolled-CGAN*" if unrolled else "CGAN*"
+        return row_name(False, False, False)
+    hp = model.hparams
+    unrolled, variating = hp.unroll_steps > 0, hp.eval_noise == "variating"
+    return row_name(
+        True, unrolled, variating, hp.chunk_frames, hp.unroll_style, hp.train_noise == "variating"
+    )
 
 
 def reuse_allowed(cfg: DictConfig) -> bool:
@@ -451,8 +465,11 @@ def train(cfg: DictConfig) -> dict:
     samples, real = metrics["test"].pop("_samples"), metrics["test"].pop("_real")
     first_seed_samples = samples[next(iter(samples))]
     figures = speed_histogram_figures(first_seed_samples, real, datamodule, metrics["row"])
-    save_figures(figures, output_dir / "figures", trainer)
-    log_clip(samples, real, datamodule, trainer, metrics["row"], output_dir / "figures")
+    # A run that reused a trained model has no trainer: it gets loggers of its own, so that every run of a
+    # sweep (python train.py -m noise.F=20,30) shows in TensorBoard beside the others.
+    loggers = trainer.loggers if trainer is not None else build_loggers(cfg)
+    save_figures(figures, output_dir / "figures", loggers)
+    log_clip(samples, real, datamodule, loggers, metrics["row"], output_dir / "figures")
     metrics["figures"] = sorted(str(p) for p in (output_dir / "figures").glob("*.png"))
     metrics["problems"] = diagnose(metrics, metrics["train"], model.is_generative, cfg.eval.collapse_fraction)
     if metrics["problems"]:
@@ -460,28 +477,45 @@ def train(cfg: DictConfig) -> dict:
     metrics["total_seconds"] = round(time.time() - started, 1)
     write_json_atomic(output_dir / "metrics.json", metrics)
 
-    if trainer is not None:
-        for logger in trainer.loggers:
-            flat = OmegaConf.to_container(cfg, resolve=True)
-            hparams = {k: v for k, v in _flatten(flat).items() if not k.startswith(("paths", "hydra"))}
-            logger.log_hyperparams(
-                hparams,
-                {
-                    "hparam/test_kde": metrics["test"]["kde_mean"],
-                    "hparam/noise_spread": metrics["test"]["noise_spread"],
-                },
-            )
-            # Flush and close: the test figures and the frame strip were added after training ended, and an
-            # event writer left open may drop what it still buffers when the process exits.
-            logger.finalize("success")
+    log_hyperparameters(loggers, cfg, metrics)
     _report(metrics, output_dir)
     return metrics
 
 
-def save_figures(figures: dict, folder: Path, trainer) -> None:
-    """Each figure as folder/speed_<name>.png, and into TensorBoard when the run has a trainer with a logger."""
+def final_metrics(metrics: dict) -> dict:
+    """The run's headline numbers for TensorBoard's HParams tab (tag -> float): test KDE (mean, standard
+    error), the ground truth's, noise and real spread (scaled units), bone-length error (cm), the speed
+    histograms' Hellinger distance and the mode coverage gap; the ones a run lacks are left out."""
+    test, motion = metrics["test"], metrics["test"].get("motion", {})
+    values = {
+        "hparam/test_kde": test.get("kde_mean"),
+        "hparam/test_kde_se": test.get("kde_se"),
+        "hparam/ground_truth_kde": metrics.get("ground_truth", {}).get("kde_mean"),
+        "hparam/noise_spread": test.get("noise_spread"),
+        "hparam/real_spread": test.get("real_spread"),
+        "hparam/bone_length_error": (test.get("bone_length_error") or {}).get("mean"),
+        "hparam/hellinger_all": (motion.get("hellinger") or {}).get("all"),
+        "hparam/mode_tv": motion.get("mode_tv"),
+    }
+    return {k: float(v) for k, v in values.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+
+
+def log_hyperparameters(loggers: list, cfg: DictConfig, metrics: dict) -> None:
+    """The run's resolved settings (flattened, without paths and Hydra's own) with its final metrics, so
+    TensorBoard's HParams tab compares runs side by side; then each logger is closed."""
+    flat = OmegaConf.to_container(cfg, resolve=True)
+    hparams = {k: v for k, v in _flatten(flat).items() if not k.startswith(("paths", "hydra"))}
+    for logger in loggers:
+        logger.log_hyperparams(hparams, final_metrics(metrics))
+        # Flush and close: the test figures and the frame strip were added after training ended, and an
+        # event writer left open may drop what it still buffers when the process exits.
+        logger.finalize("success")
+
+
+def save_figures(figures: dict, folder: Path, loggers: list) -> None:
+    """Each figure as folder/speed_<name>.png, and into the run's TensorBoard loggers."""
     folder.mkdir(parents=True, exist_ok=True)
-    experiments = [getattr(lg, "experiment", None) for lg in (trainer.loggers if trainer is not None else [])]
+    experiments = [getattr(lg, "experiment", None) for lg in loggers]
     for name, figure in figures.items():
         figure.savefig(folder / f"speed_{name}.png", dpi=90)
         for experiment in experiments:
@@ -489,7 +523,7 @@ def save_figures(figures: dict, folder: Path, trainer) -> None:
                 experiment.add_figure(f"test/speed_{name}", figure, global_step=0, close=False)
 
 
-def log_clip(samples: dict, real: list, datamodule, trainer, label: str, folder: Path) -> None:
+def log_clip(samples: dict, real: list, datamodule, loggers: list, label: str, folder: Path) -> None:
     """Frames of the first test utterance, real above two generations (the first two seeds), as
     folder/generated_vs_real.png and a TensorBoard image. Figures never cost a run its results: a failure
     to draw is logged and the run goes on."""
@@ -509,7 +543,7 @@ def log_clip(samples: dict, real: list, datamodule, trainer, label: str, folder:
     except (ValueError, OSError) as error:
         log.warning("no frame strip for this run: %s", error)
         return
-    for logger in trainer.loggers if trainer is not None else []:
+    for logger in loggers:
         experiment = getattr(logger, "experiment", None)
         if hasattr(experiment, "add_image"):
             experiment.add_image("test/generated_vs_real", image, global_step=0, dataformats="HWC")

@@ -51,9 +51,15 @@ ROW_ORDER = ["Ground Truth", *REFERENCE_ROWS, *list(PAPER_TABLE1)[1:]]
 MISSING_METRICS = "no metrics.json (the job was killed or crashed before writing it)"
 NO_JOB = "no job folder scores this row"
 
-# Rows by model config name; `model=proposed` (and `unrolled_cgan` generating with variating noise, which is
-# the same model) gets "Proposed (F=<noise.F>)**".
-MODEL_ROWS = {"baseline": "Baseline", "cgan": "CGAN*", "unrolled_cgan": "Unrolled-CGAN*"}
+# What each model config is, for naming its row (`row_name`): config name -> (generative, unrolled,
+# generates with variating noise whatever noise= says). `unrolled_cgan` generating with variating noise is the
+# proposed model.
+MODEL_CONFIGS = {
+    "baseline": (False, False, False),
+    "cgan": (True, False, False),
+    "unrolled_cgan": (True, True, False),
+    "proposed": (True, True, True),
+}
 DEFAULT_MODEL = "proposed"  # conf/train.yaml's default, for a job whose overrides do not name a model
 DEFAULT_F = "40"  # conf/noise/*.yaml's default chunk length
 
@@ -148,6 +154,32 @@ def read_overrides(folder: Path) -> list[str]:
     return overrides
 
 
+def row_name(
+    generative: bool,
+    unrolled: bool,
+    variating: bool,
+    F: object = None,
+    unroll_style: str = "paper",
+    trained_variating: bool = False,
+) -> str:
+    """The Table 1 row of a model: "Baseline" (deterministic), "CGAN*" / "Unrolled-CGAN*" (one noise vector per
+    utterance), "Proposed (F=<F>)**" (unrolled, variating noise with chunks of F frames) or "CGAN (F=<F>)**"
+    (not a paper row); the ablation rows: unroll_style "kept" -> KEPT_D_STEPS_ROW, "official" ->
+    OFFICIAL_SCHEDULE_ROW (with " (F=<F>)**" when generating with variating noise), and the proposed model
+    trained with variating noise -> VARIATING_TRAINING_ROW. The one row namer: `gesture_lit.training.table_row`
+    names a run's row from its model, `row_from_overrides` a job's from its overrides."""
+    if not generative:
+        return "Baseline"
+    if unrolled and unroll_style in ("kept", "official"):
+        name = KEPT_D_STEPS_ROW if unroll_style == "kept" else OFFICIAL_SCHEDULE_ROW
+        return f"{name} (F={F})**" if variating else name
+    if variating:
+        if unrolled and trained_variating:
+            return VARIATING_TRAINING_ROW.format(F=F)
+        return f"{'Proposed' if unrolled else 'CGAN'} (F={F})**"
+    return "Unrolled-CGAN*" if unrolled else "CGAN*"
+
+
 def row_from_overrides(overrides: list[str]) -> str:
     """The Table 1 row a job scores, from its Hydra overrides (for metrics.json files without "row").
 
@@ -162,15 +194,15 @@ def row_from_overrides(overrides: list[str]) -> str:
         if sep and not key.startswith("~"):
             values[key] = value
     model = values.get("model", DEFAULT_MODEL)
-    variating = values.get("noise") == "variating" or values.get("noise.kind") == "variating"
-    F = values.get("noise.F", DEFAULT_F)
-    if model == "proposed" or (model == "unrolled_cgan" and variating):
-        return f"Proposed (F={F})**"
-    if model == "cgan" and variating:
-        return f"CGAN (F={F})**"  # not a paper row; named as gesture_lit.training.table_row names it
-    if model in MODEL_ROWS:
-        return MODEL_ROWS[model]
-    return f"model={model}"
+    if model not in MODEL_CONFIGS:
+        return f"model={model}"
+    generative, unrolled, always_variating = MODEL_CONFIGS[model]
+    variating = always_variating or "variating" in (values.get("noise"), values.get("noise.kind"))
+    style = values.get("gan.unroll_style", values.get("model.unroll_style", "paper"))
+    trained_variating = values.get("model.train_noise") == "variating"
+    return row_name(
+        generative, unrolled, variating, values.get("noise.F", DEFAULT_F), style, trained_variating
+    )
 
 
 def _failure_reason(metrics: dict) -> str:
