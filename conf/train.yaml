@@ -70,6 +70,7 @@ gan:
 baseline:
   autoencoder_iterations: 300   # iterations of the autoencoder stage; the rest of trainer.max_steps trains SpeechE
   max_train_frames: 2048        # frames (61-frame windows) per speech-encoder step, drawn from the batch
+  lr_autoencoder: 1.0e-4        # Adam learning rate of the autoencoder stage (Kucherenko et al.: 1e-4)
 
 # Reuse the model of an earlier run whose training settings (data, model, training, seed) match, instead of
 # training again: `python train.py -m noise.F=20,30,40,50,60` trains once and evaluates five times. Models are

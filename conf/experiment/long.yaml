@@ -11,4 +11,5 @@ trainer:
   max_steps: 1200
   val_check_interval: 100
 baseline:
-  autoencoder_iterations: 400  # a third of trainer.max_steps, as in the quick preset
+  autoencoder_iterations: 400  # a third of trainer.max_steps, as the quick preset had when the figure was made
+  lr_autoencoder: 1.0e-4       # the figure's baseline: the quick preset's value then (now 3e-3)

@@ -37,7 +37,11 @@ trainer:
 eval:
   checkpoint: best       # paper: last. The best dev KDE of the validations (every 100 iterations)
 baseline:
-  # a third of trainer.max_steps, as before (300 of 900). Dev KDE at 300 iterations, seed 0: 100 -> -88,188,
-  # 60 -> -99,450, 30 -> -111,200; the speech encoder needs ~500 iterations of its own (README, "Learning curves").
-  autoencoder_iterations: 100
+  # The baseline's own settings within the same 300 iterations, chosen on dev (seed 0, KDE at iteration 300;
+  # README, "Each row at its own best"). Original lr 1e-4 with 100 autoencoder iterations: -88,188; lr 1e-3:
+  # -6,417; 3e-3: -3,805; 1e-2: -3,830; lr 3e-3 and 50 autoencoder iterations (250 for the speech encoder):
+  # -1,677 (1e-2 with 50: -1,722, with 25: -3,418). The speech encoder's lr stays 1e-3 (3e-3: -25,583 and
+  # 3e-4: -6,148, both with the autoencoder at 1e-3).
+  autoencoder_iterations: 50
+  lr_autoencoder: 3.0e-3  # paper/original: 1e-4, which leaves the autoencoder untrained after 100 iterations
   max_train_frames: 256   # a 2048-window GRU step took 5.6 s on one core

@@ -6,7 +6,7 @@ speech_hidden: 256           # dense and GRU width of the speech encoder (origin
 context: 61                  # speech frames per window, centred (original: 61 at 20 fps)
 dropout: 0.1
 input_noise: 0.05            # DAE input noise, times each pose dimension's std (original: 0.05)
-lr_autoencoder: 1.0e-4       # original: 1e-4
+lr_autoencoder: ${baseline.lr_autoencoder}  # original: 1e-4 (conf/train.yaml baseline)
 lr_speech: 1.0e-3            # original: 1e-3
 autoencoder_iterations: ${baseline.autoencoder_iterations}  # first stage; the rest of trainer.max_steps trains SpeechE
 speech_feature: mfcc         # mfcc (original) | speech (the 6 prosodic features)
