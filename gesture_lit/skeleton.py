@@ -1,5 +1,9 @@
 """The pose's skeleton: which generated joint hangs from which, the links between them, and their lengths.
 
+- `UPPER_BODY_JOINTS`: the paper's 11 generated joints, in column order (the default `data.joints`);
+  `JOINT_GROUPS`: the groups of the paper's speed histograms; `UPPER_BODY_CHAINS`: the bone chains drawn
+  between the paper's joints when no BVH hierarchy is at hand.
+
 A pose is `len(joints)` world positions (x, y, z each, joint-major, file units). Its *links* join each joint to
 its nearest ancestor among the generated joints in the BVH hierarchy (`joint_parents`): for the paper's 11
 joints, Spine-Spine1, Spine1-Neck, Neck-Head, Head-Head_End, Spine1-LeftArm (through the clavicle),
@@ -22,6 +26,22 @@ from collections.abc import Sequence
 import numpy as np
 
 from gesture_lit.data.bvh import Bvh, BvhJoint
+
+UPPER_BODY_JOINTS = [
+    "Spine", "Spine1", "Neck", "Head", "Head_End",
+    "LeftArm", "LeftForeArm", "LeftHand", "RightArm", "RightForeArm", "RightHand",
+]  # fmt: skip
+
+# Joint groups for speed histograms (the paper's Figures 3-5); None = every generated joint.
+JOINT_GROUPS = {"all": None, "shoulders": ["LeftArm", "RightArm"], "wrists": ["LeftHand", "RightHand"]}
+
+# The upper body as chains of the paper's joints, each joint linked to the next: spine to head, and each arm
+# from the upper spine (through the clavicle, which is not generated) to the hand.
+UPPER_BODY_CHAINS = [
+    ["Spine", "Spine1", "Neck", "Head", "Head_End"],
+    ["Spine1", "LeftArm", "LeftForeArm", "LeftHand"],
+    ["Spine1", "RightArm", "RightForeArm", "RightHand"],
+]
 
 
 def joint_parents(bvh: Bvh, joint_names: Sequence[str]) -> list[int]:

@@ -5,8 +5,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from gesture_lit.data.bvh import Bvh, BvhJoint, forward_kinematics, load_bvh, resample
-from gesture_lit.data.synthetic import UPPER_BODY_JOINTS, _skeleton_joints
+from gesture_lit.data.synthetic import _skeleton_joints
 from gesture_lit.export import euler_to_matrix, export_bvh, matrix_to_euler, position_error, positions_to_bvh
+from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
 # The 11 generated joints under ReActIdle's Blender-style names (the hand is the forearm's End Site).

@@ -7,7 +7,8 @@ import pytest
 from matplotlib.figure import Figure
 
 from gesture_lit.data.bvh import resample
-from gesture_lit.data.synthetic import MODES, UPPER_BODY_JOINTS, generate_corpus, sample_motion
+from gesture_lit.data.corpus_truth import MODES
+from gesture_lit.data.synthetic import generate_corpus, sample_motion
 from gesture_lit.eval.motion import (
     diversity,
     hellinger_distance,
@@ -21,6 +22,7 @@ from gesture_lit.eval.motion import (
     speed_histogram_figure,
     total_variation,
 )
+from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 FPS = 20.0
 J = len(UPPER_BODY_JOINTS)

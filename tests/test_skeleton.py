@@ -5,9 +5,10 @@ import pytest
 import torch
 
 from gesture_lit.data.bvh import Bvh
-from gesture_lit.data.synthetic import UPPER_BODY_JOINTS, _skeleton_joints, sample_motion
+from gesture_lit.data.synthetic import _skeleton_joints, sample_motion
 from gesture_lit.models.networks import Generator, SkeletonPose
 from gesture_lit.skeleton import (
+    UPPER_BODY_JOINTS,
     bone_length_error,
     joint_parents,
     link_lengths,

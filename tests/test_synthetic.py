@@ -8,17 +8,16 @@ import parselmouth
 import pytest
 
 from gesture_lit.data.bvh import load_bvh, resample, save_bvh
-from gesture_lit.data.features import extract_prosody
-from gesture_lit.data.synthetic import (
+from gesture_lit.data.corpus_truth import (
     MODES,
-    UPPER_BODY_JOINTS,
     accent_times,
     classify_phrase_modes,
-    generate_corpus,
     phrase_intervals,
-    sample_motion,
     true_mode_distribution,
 )
+from gesture_lit.data.features import extract_prosody
+from gesture_lit.data.synthetic import generate_corpus, sample_motion
+from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 TINY = dict(n_train=4, n_dev=2, n_test=2, min_duration_s=4.0, max_duration_s=6.0, progress=False)
 

@@ -19,10 +19,10 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-from gesture_lit.data.synthetic import classify_phrase_modes, phrase_intervals, sample_motion
+from gesture_lit.data.corpus_truth import classify_phrase_modes, phrase_intervals
+from gesture_lit.data.synthetic import sample_motion
 from gesture_lit.eval.kde import average_scores, kde_log_density, kde_log_likelihood, select_bandwidth
 from gesture_lit.eval.motion import (
-    JOINT_GROUPS,
     diversity,
     mode_coverage,
     motion_report,
@@ -31,7 +31,7 @@ from gesture_lit.eval.motion import (
     speed_histogram_figure,
 )
 from gesture_lit.eval.timing import speech_timing
-from gesture_lit.skeleton import bone_length_error
+from gesture_lit.skeleton import JOINT_GROUPS, bone_length_error
 
 
 def batch_to(batch: dict, device: torch.device) -> dict:

@@ -2,15 +2,15 @@
 
 Poses are (T, 3 J) arrays, joint-major (x0, y0, z0, x1, ...), in file units (centimetres for the synthetic
 corpus), y up, at `fps` frames per second; `joint_names` lists the J joints in column order (default
-`UPPER_BODY_JOINTS`, J = 11, 33 columns). Pure numpy; matplotlib is imported only by the figure function.
+`gesture_lit.skeleton.UPPER_BODY_JOINTS`, J = 11, 33 columns). Pure numpy; matplotlib is imported only by the figure function.
 
-- Speed histograms: the speeds of a group of joints (`JOINT_GROUPS`) pooled over every frame of every
+- Speed histograms: the speeds of a group of joints (`gesture_lit.skeleton.JOINT_GROUPS`) pooled over every frame of every
   sequence, binned on edges picked from the REAL data (`speed_bins`) so that real and generated histograms
   share one grid; compared by the Hellinger distance (0 identical, 1 disjoint).
 - Dynamics: mean speed, acceleration and jerk magnitudes from finite differences.
 - Diversity: how different K samples for the same utterance are (0 for a deterministic model).
 - Mode coverage: the gesture mode of each phrase by the synthetic corpus's rule
-  (`gesture_lit.data.synthetic.classify_phrase_modes`) against the generator's true mode distribution,
+  (`gesture_lit.data.corpus_truth.classify_phrase_modes`) against the generator's true mode distribution,
   compared by total variation distance.
 """
 
@@ -21,18 +21,15 @@ from itertools import combinations
 
 import numpy as np
 
-from gesture_lit.data.synthetic import (
+from gesture_lit.data.corpus_truth import (
     MODES,
-    UPPER_BODY_JOINTS,
+    REST,
     classify_phrase_modes,
     phrase_intervals,
     true_mode_distribution,
 )
+from gesture_lit.skeleton import JOINT_GROUPS, UPPER_BODY_JOINTS
 
-# Joint groups for speed histograms; None = every joint of `joint_names`.
-JOINT_GROUPS = {"all": None, "shoulders": ["LeftArm", "RightArm"], "wrists": ["LeftHand", "RightHand"]}
-
-REST = "rest"  # the label classify_phrase_modes gives a phrase without an active hand
 SPEED_BIN_PERCENTILE = 99.5  # the last speed edge: this percentile of the real speeds
 
 

@@ -2,7 +2,7 @@
 
 The pooled-frame KDE cannot see speech: real motion assigned to the wrong utterances scores as well as the
 corpus's own sampler. These two measures use the corpus's truth (the plan beside each file, see
-`gesture_lit.data.synthetic`) and the documented wrist-height rule, on positions in cm, y up:
+`gesture_lit.data.corpus_truth`) and the documented wrist-height rule, on positions in cm, y up:
 
 - **phrase agreement**: the fraction of frames on which "some hand is active" (its wrist height above its
   shoulder, ``Hand.y - Arm.y``, exceeds ``ACTIVE_WRIST_HEIGHT``) agrees with "the frame lies inside a phrase".
@@ -22,7 +22,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from gesture_lit.data.synthetic import ACTIVE_WRIST_HEIGHT, UPPER_BODY_JOINTS, phrase_intervals, wrist_heights
+from gesture_lit.data.corpus_truth import ACTIVE_WRIST_HEIGHT, phrase_intervals, wrist_heights
+from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 BEAT_WINDOW_S = 0.4  # seconds either side of an accent searched for its stroke; also the error if none
 
