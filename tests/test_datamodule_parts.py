@@ -4,13 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from gesture_lit.data.datamodule import (
-    MinMaxScaler,
-    RandomBatchSampler,
-    chunk_sequences,
-    pad_collate,
-    split_batch,
-)
+from gesture_lit.data.batches import pad_collate, split_batch
+from gesture_lit.data.datamodule import MinMaxScaler, RandomBatchSampler, chunk_sequences
 
 
 def test_min_max_scaler_maps_training_range_to_minus_one_one_and_inverts():

@@ -1,9 +1,10 @@
-"""Tests for gesture_lit.models.networks: shapes, exact padding handling, gradients, mask helpers."""
+"""Tests for gesture_lit.models.networks: shapes, exact padding handling, gradients, the mask helpers of gesture_lit.data.batches."""
 
 import pytest
 import torch
 
-from gesture_lit.models.networks import Discriminator, Generator, length_mask, masked_mean
+from gesture_lit.data.batches import length_mask, masked_mean
+from gesture_lit.models.networks import Discriminator, Generator
 
 SPEECH, NOISE, POSE, EMBED, HIDDEN = 6, 10, 33, 8, 16
 

@@ -6,9 +6,8 @@
 - Training batches follow Algorithm 1 of the paper: each iteration draws a random batch of `batch_size` whole
   sequences. A model that needs several independent batches per iteration (the unrolled discriminator steps)
   asks for `batches_per_iteration` of them; they arrive concatenated in one padded batch, in order, and the
-  model splits them (`split_batch`).
-- Batches are dicts: "speech" (B, T, 6), "mfcc" (B, T, n_mfcc), "motion" (B, T, D) float32, zero after each
-  sequence's length; "lengths" (B,) int64; "names" list of str.
+  model splits them (`gesture_lit.data.batches.split_batch`).
+- Batches are padded dicts of tensors, laid out as `gesture_lit.data.batches` describes.
 """
 
 from __future__ import annotations
@@ -23,9 +22,10 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, Dataset, Sampler
 
+from gesture_lit.data.batches import ARRAY_KEYS, pad_collate
 from gesture_lit.data.bvh import load_bvh
 from gesture_lit.data.corpus import CorpusSplits
-from gesture_lit.data.prepare import ARRAY_KEYS, FeatureCache, FeatureSettings, load_features
+from gesture_lit.data.prepare import FeatureCache, FeatureSettings, load_features
 from gesture_lit.skeleton import (
     joint_parents,
     reference_link_lengths,
@@ -116,36 +116,6 @@ class SequenceDataset(Dataset):
         item = {k: torch.from_numpy(np.ascontiguousarray(self.items[index][k])) for k in ARRAY_KEYS}
         item["name"] = self.names[index]
         return item
-
-
-def pad_collate(items: Sequence[dict]) -> dict:
-    """Pad sequences with zeros to the longest in the batch; see the module docstring for the layout."""
-    lengths = torch.tensor([len(item["motion"]) for item in items], dtype=torch.long)
-    batch = {
-        key: torch.nn.utils.rnn.pad_sequence([item[key] for item in items], batch_first=True)
-        for key in ARRAY_KEYS
-    }
-    batch["lengths"] = lengths
-    batch["names"] = [item["name"] for item in items]
-    return batch
-
-
-def split_batch(batch: dict, parts: int) -> list[dict]:
-    """Cut a concatenated batch (see `RandomBatchSampler`) into `parts` equal batches, each trimmed to its
-    own longest sequence."""
-    size = len(batch["lengths"])
-    if size % parts:
-        raise ValueError(f"a batch of {size} sequences cannot be split into {parts} equal parts")
-    step = size // parts
-    pieces = []
-    for start in range(0, size, step):
-        lengths = batch["lengths"][start : start + step]
-        longest = int(lengths.max())
-        piece = {key: batch[key][start : start + step, :longest] for key in ARRAY_KEYS}
-        piece["lengths"] = lengths
-        piece["names"] = batch["names"][start : start + step]
-        pieces.append(piece)
-    return pieces
 
 
 class RandomBatchSampler(Sampler[list[int]]):

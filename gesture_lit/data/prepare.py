@@ -22,6 +22,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from gesture_lit.atomic import atomic_open
+from gesture_lit.data.batches import ARRAY_KEYS
 from gesture_lit.data.bvh import load_bvh, resample
 from gesture_lit.data.corpus import Utterance
 from gesture_lit.data.features import align, load_sound, mfcc_from_sound, prosody_from_sound
@@ -30,8 +31,6 @@ log = logging.getLogger(__name__)
 
 # Bump when the extraction code changes in a way that changes its output: old cache entries then miss.
 PIPELINE_VERSION = 1
-
-ARRAY_KEYS = ("speech", "mfcc", "motion")
 
 
 @dataclass(frozen=True)

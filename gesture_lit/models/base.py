@@ -19,9 +19,9 @@ from __future__ import annotations
 import lightning as L
 import torch
 
+from gesture_lit.data.batches import length_mask
 from gesture_lit.eval.evaluate import sample_distances
 from gesture_lit.eval.kde import kde_log_likelihood
-from gesture_lit.models.networks import length_mask
 from gesture_lit.skeleton import bone_length_error
 
 

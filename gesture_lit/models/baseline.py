@@ -18,8 +18,9 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
+from gesture_lit.data.batches import length_mask, masked_mean
 from gesture_lit.models.base import GestureModule
-from gesture_lit.models.networks import check_frames, check_lengths, length_mask, masked_mean
+from gesture_lit.models.networks import check_frames, check_lengths
 
 
 class MotionEncoder(nn.Module):

@@ -46,9 +46,9 @@ import copy
 import torch
 import torch.nn.functional as F
 
-from gesture_lit.data.datamodule import split_batch
+from gesture_lit.data.batches import length_mask, masked_mean, split_batch
 from gesture_lit.models.base import GestureModule
-from gesture_lit.models.networks import Discriminator, Generator, length_mask, masked_mean
+from gesture_lit.models.networks import Discriminator, Generator
 from gesture_lit.noise import make_noise
 
 UNROLL_STYLES = ("paper", "official", "same_batch", "kept")

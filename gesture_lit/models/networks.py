@@ -20,34 +20,11 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from gesture_lit.data.batches import length_mask
 from gesture_lit.models.lstm import MaskedBiLSTM
 from gesture_lit.skeleton import topological_order
 
 LEAKY_SLOPE = 0.01
-
-
-def length_mask(lengths: torch.Tensor, max_len: int) -> torch.Tensor:
-    """(B,) frame counts -> (B, max_len) bool mask, True on real frames, False on padding."""
-    if lengths.dim() != 1:
-        raise ValueError(f"networks.py: lengths must have shape (B,), got {tuple(lengths.shape)}")
-    frames = torch.arange(max_len, device=lengths.device)
-    return frames.unsqueeze(0) < lengths.unsqueeze(1)
-
-
-def masked_mean(values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-    """Mean of `values` (B, T, ...) over the real frames given by `mask` (B, T) and all trailing dims.
-
-    Padded entries are excluded even if they hold NaN or inf. Returns a 0-dim tensor; an all-False mask
-    gives 0 rather than NaN (the denominator is clamped to 1).
-    """
-    if mask.shape != values.shape[:2]:
-        raise ValueError(
-            f"networks.py: mask shape {tuple(mask.shape)} does not match the first two dims of values "
-            f"{tuple(values.shape)}"
-        )
-    mask = mask.to(torch.bool).reshape(mask.shape + (1,) * (values.dim() - 2)).expand_as(values)
-    total = torch.where(mask, values, torch.zeros((), dtype=values.dtype, device=values.device)).sum()
-    return total / mask.sum().clamp(min=1).to(values.dtype)
 
 
 def check_lengths(
