@@ -8,6 +8,8 @@
   feature settings (the stored config's `data` entries) and the BVH skeleton for the export
   (`GestureDataModule.state_dict`, see `gesture_lit.skeleton.skeleton_to_data`).
 
+`load_run` is the one loader of a trained run (used by `train.py`'s trained-model store and by
+`generate.py`): the model with a run's evaluation settings applied, and what generation needs beside it.
 A new model class is added to `MODEL_CLASSES` (one line) beside its module and config.
 
 `write_generation_checkpoint` writes the part of a training checkpoint that generation needs (no
@@ -19,12 +21,13 @@ from __future__ import annotations
 import re
 import zipfile
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import torch
 from lightning.pytorch.plugins.io import TorchCheckpointIO
 
 from gesture_lit.atomic import atomic_open
+from gesture_lit.data.datamodule import MinMaxScaler
 from gesture_lit.models.baseline import BaselineModule
 from gesture_lit.models.gan import GanModule
 
@@ -110,7 +113,36 @@ def load_model(path: str | Path, target: str | None = None, **evaluation_setting
 
     evaluation_settings: values for `EVALUATION_MODEL_KEYS` (others are an error); None values are ignored.
     """
+    return _model_from_state(read_checkpoint(path), path, target, evaluation_settings)
+
+
+class TrainedRun(NamedTuple):
+    """A trained run as `load_run` reads it from its checkpoint."""
+
+    model: Any  # the GestureModule, in eval mode
+    config: dict  # the run's resolved config (plain values)
+    scalers: dict  # "speech", "mfcc", "motion" -> MinMaxScaler to and from the model's (-1, 1) units
+    skeleton: dict | None  # the BVH skeleton for the export (`gesture_lit.skeleton.skeleton_to_data`)
+
+
+def load_run(path: str | Path, target: str | None = None, **evaluation_settings) -> TrainedRun:
+    """The trained run stored at `path`: its model (as `load_model`: `target` and `evaluation_settings`
+    alike), its config, scalers and skeleton. CheckpointError names the file where any is missing or bad."""
     state = read_checkpoint(path)
+    if not isinstance(state.get("config"), dict) or "GestureDataModule" not in state:
+        raise CheckpointError(f"{path}: not a gesture-lit checkpoint (no config or scalers inside)")
+    data_state = state["GestureDataModule"]
+    try:
+        scalers = {k: MinMaxScaler.from_state_dict(v) for k, v in data_state["scalers"].items()}
+        skeleton = data_state.get("skeleton")
+    except (KeyError, TypeError, ValueError, AttributeError) as error:
+        raise CheckpointError(f"{path}: not a gesture-lit checkpoint ({error})") from None
+    model = _model_from_state(state, path, target, evaluation_settings)
+    return TrainedRun(model, state["config"], scalers, skeleton)
+
+
+def _model_from_state(state: dict, path: str | Path, target: str | None, evaluation_settings: dict):
+    """`load_model` on a checkpoint's contents already read (`read_checkpoint`)."""
     if target is None:
         target = ((state.get("config") or {}).get("model") or {}).get("_target_")
     cls = model_class(target, path)

@@ -83,27 +83,6 @@ def reused_model(run: Path) -> Path | None:
     return stored
 
 
-def load_run(checkpoint: Path, noise: str | None = None, chunk_frames: int | None = None, p_repeat=None):
-    """(model in eval mode, the run's resolved config, the scalers, the stored skeleton data) from a
-    gesture-lit checkpoint; see `gesture_lit.checkpoint` (loading runs no code from the file)."""
-    from gesture_lit.checkpoint import CheckpointError, load_model, read_checkpoint
-    from gesture_lit.data.datamodule import MinMaxScaler
-
-    try:
-        state = read_checkpoint(checkpoint)
-        if not isinstance(state.get("config"), dict) or "GestureDataModule" not in state:
-            raise CheckpointError(f"{checkpoint}: not a gesture-lit checkpoint (no config or scalers inside)")
-        config = state["config"]
-        data_state = state["GestureDataModule"]
-        scalers = {k: MinMaxScaler.from_state_dict(v) for k, v in data_state["scalers"].items()}
-        model = load_model(checkpoint, eval_noise=noise, chunk_frames=chunk_frames, p_repeat=p_repeat)
-    except CheckpointError as error:
-        raise GenerateError(str(error)) from None
-    except (KeyError, TypeError, ValueError) as error:
-        raise GenerateError(f"{checkpoint}: not a gesture-lit checkpoint ({error})") from None
-    return model, config, scalers, data_state.get("skeleton")
-
-
 def speech_batch(wav: Path, config: dict, scalers: dict) -> dict:
     """The speech of a WAV file as a one-sequence batch, with the run's features and scaling."""
     data = config["data"]
@@ -242,7 +221,14 @@ def run(cfg: DictConfig) -> list[Path]:
     # checked before any work is done, made once there is output
     outs = [output_folder(cfg.out, wav, Path(cfg.paths.log_dir)) for wav in wavs]
     checkpoint = find_checkpoint(cfg.ckpt, Path(str(cfg.outputs)), str(cfg.which))
-    model, config, scalers, skeleton = load_run(checkpoint, kind, chunk, p_repeat)
+    from gesture_lit.checkpoint import CheckpointError, load_run
+
+    try:
+        model, config, scalers, skeleton = load_run(
+            checkpoint, eval_noise=kind, chunk_frames=chunk, p_repeat=p_repeat
+        )
+    except CheckpointError as error:
+        raise GenerateError(str(error)) from None
     given = {"noise": kind, "noise.F": chunk, "noise.p_repeat": p_repeat}
     noise_options = [f"{key}={value}" for key, value in given.items() if value is not None]
     if noise_options and not model.is_generative:

@@ -30,7 +30,7 @@ from gesture_lit.checkpoint import (
     EVALUATION_MODEL_KEYS,
     REUSED_PREFIX,
     CheckpointError,
-    load_model,
+    load_run,
     read_checkpoint,
 )
 from gesture_lit.eval.evaluate import (
@@ -347,7 +347,7 @@ def select_checkpoint(model, output_dir: Path, which: str) -> dict:
 def load_trained(cfg: DictConfig, checkpoint: Path):
     """A stored model with this run's evaluation settings (noise kind, chunk length) applied."""
     settings = {k: cfg.model[k] for k in EVALUATION_MODEL_KEYS if k in cfg.model}
-    return load_model(checkpoint, target=cfg.model._target_, **settings)
+    return load_run(checkpoint, target=cfg.model._target_, **settings).model
 
 
 def set_aside(store: Path) -> Path | None:
