@@ -46,19 +46,6 @@ GENERATION_ONLY = "gesture_lit_generation_only"
 TRAINING_ONLY_PREFIXES = ("discriminator.",)
 
 
-# metrics.json's "checkpoint_source" of a run that reused a stored model: this prefix, then the store entry
-# (gesture_lit.training.fit_or_reuse), whose model.ckpt is the checkpoint the run evaluated.
-REUSED_PREFIX = "reused "
-
-
-def reused_store_checkpoint(metrics: dict) -> Path | None:
-    """The store's model.ckpt that a run reused (from its metrics.json dict); None for a run that trained."""
-    source = metrics.get("checkpoint_source") if isinstance(metrics, dict) else None
-    if not isinstance(source, str) or not source.startswith(REUSED_PREFIX):
-        return None
-    return Path(source[len(REUSED_PREFIX) :]) / "model.ckpt"
-
-
 class AtomicCheckpointIO(TorchCheckpointIO):
     """Lightning's checkpoint writer, made atomic on any filesystem: every checkpoint the Trainer saves
     (last.ckpt, best.ckpt, `trainer.save_checkpoint`) goes to a temporary file in the checkpoint's own folder,

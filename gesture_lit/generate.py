@@ -68,7 +68,7 @@ def reused_model(run: Path) -> Path | None:
     None where it records no such entry."""
     import json
 
-    from gesture_lit.checkpoint import reused_store_checkpoint
+    from gesture_lit.store import reused_store_checkpoint
 
     try:
         stored = reused_store_checkpoint(json.loads((run / "metrics.json").read_text()))

@@ -1,5 +1,7 @@
 """What `train.py` does with a composed config: build, seed, fit, evaluate, write `metrics.json`.
 
+A run whose training an earlier run already did reuses that run's model (`gesture_lit.store`).
+
 Objects are built from the config with `hydra.utils.instantiate` here, at the edge; library code below
 takes plain arguments. Iteration budgets in the config (`trainer.max_steps`) are Algorithm-1 iterations and
 are converted to optimizer steps for Lightning.
@@ -7,14 +9,9 @@ are converted to optimizer steps for Lightning.
 
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import functools
-import hashlib
-import json
 import logging
 import math
-import os
 import time
 import traceback
 from pathlib import Path
@@ -25,14 +22,8 @@ import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from gesture_lit.atomic import atomic_open, copy_file_atomic, write_json_atomic
-from gesture_lit.checkpoint import (
-    EVALUATION_MODEL_KEYS,
-    REUSED_PREFIX,
-    CheckpointError,
-    load_run,
-    read_checkpoint,
-)
+from gesture_lit.atomic import atomic_open, write_json_atomic
+from gesture_lit.checkpoint import read_checkpoint
 from gesture_lit.eval.evaluate import (
     evaluate_model,
     ground_truth_kde,
@@ -44,6 +35,7 @@ from gesture_lit.eval.table import row_name
 from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.base import TrainingDiverged
 from gesture_lit.skeleton import links
+from gesture_lit.store import fit_or_reuse
 
 log = logging.getLogger(__name__)
 
@@ -163,77 +155,6 @@ def final_train_stats(trainer: L.Trainer) -> dict:
     return stats
 
 
-# Config keys that change how a trained model is evaluated or where things go, not what is trained: runs that
-# differ only in these share one trained model (`python train.py -m noise.F=20,30,40` trains once).
-EVALUATION_ONLY_KEYS = (
-    "paths",
-    "hydra",
-    "eval",
-    "noise",
-    "logger",
-    "callbacks",
-    "ckpt_path",
-    "resume",
-    "task_name",
-    "torch_threads",
-    "keep_freed_memory",
-    "reuse_trained",
-    "model.eval_noise",
-    "model.chunk_frames",
-    "model.p_repeat",
-    "model.figure_every",
-    "trainer.enable_progress_bar",
-    "trainer.enable_model_summary",
-    "trainer.plugins",
-    "data.progress",
-    "data.num_workers",
-    "data.eval_batch_size",
-)
-
-
-# Part of every training signature: bump it when a change to the training code changes what a given config
-# trains (stored models of the old code are then not reused).
-TRAINING_CODE_VERSION = 3  # 3: unroll_style=official no longer restores D (issue 14)
-
-
-def training_signature(cfg: DictConfig) -> str:
-    """A digest of everything that determines the trained weights (data, model, training, seed, code version)."""
-    tree = OmegaConf.to_container(cfg, resolve=True)
-    model = tree.get("model") or {}
-    # Trained with Algorithm 2's noise, its chunk length and repeat probability shape the weights.
-    trained_with = (
-        {k: model.get(k) for k in ("chunk_frames", "p_repeat")}
-        if model.get("train_noise") == "variating"
-        else {}
-    )
-    for dotted in EVALUATION_ONLY_KEYS:
-        *parents, leaf = dotted.split(".")
-        node = tree
-        for parent in parents:
-            node = node.get(parent, {}) if isinstance(node, dict) else {}
-        if isinstance(node, dict):
-            node.pop(leaf, None)
-    tree.get("data", {}).pop("cache_dir", None)  # where features are cached does not change them
-    if trained_with:
-        tree["training_noise"] = trained_with
-    tree["training_code_version"] = TRAINING_CODE_VERSION
-    tree["evaluated_checkpoint"] = cfg.get("eval", {}).get("checkpoint", "last")  # what the store keeps
-    return hashlib.sha256(json.dumps(tree, sort_keys=True, default=str).encode()).hexdigest()[:16]
-
-
-@contextlib.contextmanager
-def file_lock(path: Path):
-    """An exclusive lock held while the block runs (other processes wait): parallel sweep jobs with the same
-    training signature train it once."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "a") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
-
-
 def table_row(cfg: DictConfig, model) -> str:
     """The Table 1 row a run scores (`gesture_lit.eval.table.row_name`), from the model it evaluates."""
     if not model.is_generative:
@@ -243,12 +164,6 @@ def table_row(cfg: DictConfig, model) -> str:
     return row_name(
         True, unrolled, variating, hp.chunk_frames, hp.unroll_style, hp.train_noise == "variating"
     )
-
-
-def reuse_allowed(cfg: DictConfig) -> bool:
-    strategy = str(cfg.trainer.get("strategy", ""))
-    resuming = cfg.get("ckpt_path") is not None or cfg.get("resume") is not None
-    return bool(cfg.get("reuse_trained", True)) and "ddp" not in strategy and not resuming
 
 
 def resume_checkpoint(cfg: DictConfig) -> str | None:
@@ -344,55 +259,6 @@ def select_checkpoint(model, output_dir: Path, which: str) -> dict:
     return {"file": "best.ckpt", "iteration": int(state["global_step"]) // model.steps_per_iteration}
 
 
-def load_trained(cfg: DictConfig, checkpoint: Path):
-    """A stored model with this run's evaluation settings (noise kind, chunk length) applied."""
-    settings = {k: cfg.model[k] for k in EVALUATION_MODEL_KEYS if k in cfg.model}
-    return load_run(checkpoint, target=cfg.model._target_, **settings).model
-
-
-def set_aside(store: Path) -> Path | None:
-    """Move a store entry that does not load out of the way: model.ckpt becomes model.ckpt.corrupt-<time>
-    (kept for inspection) and done.json goes, so the entry is trained again. Returns the new name (None
-    where there was no model.ckpt)."""
-    aside = store / f"model.ckpt.corrupt-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
-    moved = (store / "model.ckpt").exists()
-    if moved:
-        os.replace(store / "model.ckpt", aside)
-    (store / "done.json").unlink(missing_ok=True)
-    return aside if moved else None
-
-
-def fit_or_reuse(cfg: DictConfig, datamodule, output_dir: Path):
-    """Train, or load the model an earlier run trained with the same signature (`reuse_trained`).
-
-    Returns (model, trainer or None, facts); the facts say where the weights came from.
-    """
-    if not reuse_allowed(cfg):
-        model, trainer, facts = fit(cfg, datamodule, output_dir)
-        return model, trainer, {**facts, "checkpoint_source": "trained"}
-    store = Path(cfg.paths.log_dir) / "trained" / training_signature(cfg)
-    with file_lock(store.with_suffix(".lock")):
-        done = store / "done.json"
-        if done.is_file():
-            try:
-                facts = json.loads(done.read_text())
-                model = load_trained(cfg, store / "model.ckpt")
-            except (CheckpointError, ValueError, OSError) as error:
-                aside = set_aside(store)
-                where = f"moved aside to {aside.name}" if aside else "entry cleared"
-                log.warning("trained-model store: %s; %s, training again", error, where)
-            else:
-                log.info("reusing the model trained in %s (same training settings)", facts["trained_in"])
-                return model, None, {**facts, "checkpoint_source": f"{REUSED_PREFIX}{store}"}
-        model, trainer, facts = fit(cfg, datamodule, output_dir)
-        store.mkdir(parents=True, exist_ok=True)
-        copy_file_atomic(
-            output_dir / "checkpoints" / facts["evaluated_checkpoint"]["file"], store / "model.ckpt"
-        )
-        write_json_atomic(done, facts)
-    return model, trainer, {**facts, "checkpoint_source": "trained"}
-
-
 INTEGER_KEYS = ("seed", "trainer.max_steps", "trainer.val_check_interval")
 # key -> (lowest value, whether the lowest is allowed, highest value or None): numbers that must be finite and
 # in range (a null value skips the check), checked before any feature extraction or training.
@@ -442,7 +308,7 @@ def train(cfg: DictConfig) -> dict:
 
     datamodule = build_datamodule(cfg)
     log.info("data: %s", datamodule.summary())
-    model, trainer, facts = fit_or_reuse(cfg, datamodule, output_dir)
+    model, trainer, facts = fit_or_reuse(cfg, output_dir, lambda: fit(cfg, datamodule, output_dir))
     if trainer is not None and not trainer.is_global_zero:  # data-parallel: one process evaluates and writes
         return {}
 

@@ -28,7 +28,7 @@ def test_model_options_reach_the_model_config(tmp_path):
 
 
 def test_the_chunk_length_is_part_of_the_training_signature_only_when_training_uses_it(tmp_path):
-    from gesture_lit.training import training_signature
+    from gesture_lit.store import training_signature
 
     def signature(*overrides):
         return training_signature(compose_config(list(overrides), tmp_path, tmp_path / "cache"))

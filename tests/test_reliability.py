@@ -132,29 +132,28 @@ def test_rollback_continues_from_the_last_good_checkpoint_with_lower_learning_ra
             assert group["lr"] == pytest.approx(0.5 * group["unscaled_lr"])
 
 
-def test_a_store_entry_that_does_not_load_is_set_aside_and_trained_again(
-    tmp_path, shared_cache, monkeypatch, caplog
-):
-    from gesture_lit import training
+def test_a_store_entry_that_does_not_load_is_set_aside_and_trained_again(tmp_path, shared_cache, caplog):
+    from gesture_lit import store as trained_models
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
 
     cfg = compose_config(["experiment=tiny"], tmp_path / "run", shared_cache)
-    store = tmp_path / "run" / "log" / "trained" / training.training_signature(cfg)
+    store = tmp_path / "run" / "log" / "trained" / trained_models.training_signature(cfg)
     store.mkdir(parents=True)
     (store / "done.json").write_text(json.dumps({"trained_in": "elsewhere"}))
     truncated = SHIPPED_CHECKPOINT.read_bytes()[:49152]
     (store / "model.ckpt").write_bytes(truncated)
     trained = []
 
-    def fake_fit(cfg, datamodule, output_dir):  # stands in for training: writes the run's last.ckpt
+    output_dir = tmp_path / "run"
+
+    def fake_fit():  # stands in for training: writes the run's last.ckpt
         trained.append(output_dir)
         (output_dir / "checkpoints").mkdir(parents=True)
         (output_dir / "checkpoints" / "last.ckpt").write_bytes(b"retrained")
         return "model", "trainer", {"evaluated_checkpoint": {"file": "last.ckpt"}, "trained_in": "here"}
 
-    monkeypatch.setattr(training, "fit", fake_fit)
-    with caplog.at_level("WARNING", logger="gesture_lit.training"):
-        _, _, facts = training.fit_or_reuse(cfg, None, tmp_path / "run")
+    with caplog.at_level("WARNING", logger="gesture_lit.store"):
+        _, _, facts = trained_models.fit_or_reuse(cfg, output_dir, fake_fit)
     assert trained and facts["checkpoint_source"] == "trained"
     assert (store / "model.ckpt").read_bytes() == b"retrained"
     (aside,) = store.glob("model.ckpt.corrupt-*")

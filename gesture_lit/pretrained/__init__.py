@@ -35,7 +35,8 @@ def ship(
     import yaml
 
     from gesture_lit.atomic import write_json_atomic
-    from gesture_lit.checkpoint import reused_store_checkpoint, write_generation_checkpoint
+    from gesture_lit.checkpoint import write_generation_checkpoint
+    from gesture_lit.store import reused_store_checkpoint
 
     run_folder = Path(run_folder)
     metrics = json.loads((run_folder / "metrics.json").read_text())

@@ -1,0 +1,175 @@
+"""The trained-model store: runs that would train the same weights train them once.
+
+Every run's training signature (`training_signature`: a digest of the config without the keys that only
+change how a trained model is evaluated, `EVALUATION_ONLY_KEYS`, plus `TRAINING_CODE_VERSION`) names an
+entry `<paths.log_dir>/trained/<signature>/`: `model.ckpt` (the checkpoint the training run evaluated) and
+`done.json` (the facts of that training), written once training has finished; `<signature>.lock` beside it
+is held while an entry is looked up or trained, so parallel sweep jobs with one signature train once
+(`python train.py -m noise.F=20,30,40` trains once and evaluates three times). A run that reused an entry
+records `"checkpoint_source": "reused <entry>"` in its metrics.json (`reused_store_checkpoint` reads it
+back); an entry that does not load is set aside and trained again.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import hashlib
+import json
+import logging
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from gesture_lit.atomic import copy_file_atomic, write_json_atomic
+from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, CheckpointError, load_run
+
+log = logging.getLogger(__name__)
+
+# Config keys that change how a trained model is evaluated or where things go, not what is trained: runs that
+# differ only in these share one trained model (`python train.py -m noise.F=20,30,40` trains once).
+EVALUATION_ONLY_KEYS = (
+    "paths",
+    "hydra",
+    "eval",
+    "noise",
+    "logger",
+    "callbacks",
+    "ckpt_path",
+    "resume",
+    "task_name",
+    "torch_threads",
+    "keep_freed_memory",
+    "reuse_trained",
+    "model.eval_noise",
+    "model.chunk_frames",
+    "model.p_repeat",
+    "model.figure_every",
+    "trainer.enable_progress_bar",
+    "trainer.enable_model_summary",
+    "trainer.plugins",
+    "data.progress",
+    "data.num_workers",
+    "data.eval_batch_size",
+)
+
+
+# Part of every training signature: bump it when a change to the training code changes what a given config
+# trains (stored models of the old code are then not reused).
+TRAINING_CODE_VERSION = 3  # 3: unroll_style=official no longer restores D (issue 14)
+
+
+def training_signature(cfg: DictConfig) -> str:
+    """A digest of everything that determines the trained weights (data, model, training, seed, code version)."""
+    tree = OmegaConf.to_container(cfg, resolve=True)
+    model = tree.get("model") or {}
+    # Trained with Algorithm 2's noise, its chunk length and repeat probability shape the weights.
+    trained_with = (
+        {k: model.get(k) for k in ("chunk_frames", "p_repeat")}
+        if model.get("train_noise") == "variating"
+        else {}
+    )
+    for dotted in EVALUATION_ONLY_KEYS:
+        *parents, leaf = dotted.split(".")
+        node = tree
+        for parent in parents:
+            node = node.get(parent, {}) if isinstance(node, dict) else {}
+        if isinstance(node, dict):
+            node.pop(leaf, None)
+    tree.get("data", {}).pop("cache_dir", None)  # where features are cached does not change them
+    if trained_with:
+        tree["training_noise"] = trained_with
+    tree["training_code_version"] = TRAINING_CODE_VERSION
+    tree["evaluated_checkpoint"] = cfg.get("eval", {}).get("checkpoint", "last")  # what the store keeps
+    return hashlib.sha256(json.dumps(tree, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+# metrics.json's "checkpoint_source" of a run that reused a stored model: this prefix, then the store entry,
+# whose model.ckpt is the checkpoint the run evaluated.
+REUSED_PREFIX = "reused "
+
+
+def reused_store_checkpoint(metrics: dict) -> Path | None:
+    """The store's model.ckpt that a run reused (from its metrics.json dict); None for a run that trained."""
+    source = metrics.get("checkpoint_source") if isinstance(metrics, dict) else None
+    if not isinstance(source, str) or not source.startswith(REUSED_PREFIX):
+        return None
+    return Path(source[len(REUSED_PREFIX) :]) / "model.ckpt"
+
+
+def store_entry(cfg: DictConfig) -> Path:
+    """The store's folder for this run's training signature."""
+    return Path(cfg.paths.log_dir) / "trained" / training_signature(cfg)
+
+
+@contextlib.contextmanager
+def file_lock(path: Path):
+    """An exclusive lock held while the block runs (other processes wait): parallel sweep jobs with the same
+    training signature train it once."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def reuse_allowed(cfg: DictConfig) -> bool:
+    strategy = str(cfg.trainer.get("strategy", ""))
+    resuming = cfg.get("ckpt_path") is not None or cfg.get("resume") is not None
+    return bool(cfg.get("reuse_trained", True)) and "ddp" not in strategy and not resuming
+
+
+def load_trained(cfg: DictConfig, checkpoint: Path):
+    """A stored model with this run's evaluation settings (noise kind, chunk length) applied."""
+    settings = {k: cfg.model[k] for k in EVALUATION_MODEL_KEYS if k in cfg.model}
+    return load_run(checkpoint, target=cfg.model._target_, **settings).model
+
+
+def set_aside(store: Path) -> Path | None:
+    """Move a store entry that does not load out of the way: model.ckpt becomes model.ckpt.corrupt-<time>
+    (kept for inspection) and done.json goes, so the entry is trained again. Returns the new name (None
+    where there was no model.ckpt)."""
+    aside = store / f"model.ckpt.corrupt-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
+    moved = (store / "model.ckpt").exists()
+    if moved:
+        os.replace(store / "model.ckpt", aside)
+    (store / "done.json").unlink(missing_ok=True)
+    return aside if moved else None
+
+
+def fit_or_reuse(cfg: DictConfig, output_dir: Path, fit: Callable[[], tuple]):
+    """Train with `fit`, or load the model an earlier run trained with the same signature (`reuse_trained`).
+
+    fit: trains this run (no arguments) and returns (model, trainer, facts), having written the checkpoint
+        `output_dir/checkpoints/<facts["evaluated_checkpoint"]["file"]>`, which the store keeps.
+    Returns (model, trainer or None, facts); the facts say where the weights came from.
+    """
+    if not reuse_allowed(cfg):
+        model, trainer, facts = fit()
+        return model, trainer, {**facts, "checkpoint_source": "trained"}
+    store = store_entry(cfg)
+    with file_lock(store.with_suffix(".lock")):
+        done = store / "done.json"
+        if done.is_file():
+            try:
+                facts = json.loads(done.read_text())
+                model = load_trained(cfg, store / "model.ckpt")
+            except (CheckpointError, ValueError, OSError) as error:
+                aside = set_aside(store)
+                where = f"moved aside to {aside.name}" if aside else "entry cleared"
+                log.warning("trained-model store: %s; %s, training again", error, where)
+            else:
+                log.info("reusing the model trained in %s (same training settings)", facts["trained_in"])
+                return model, None, {**facts, "checkpoint_source": f"{REUSED_PREFIX}{store}"}
+        model, trainer, facts = fit()
+        store.mkdir(parents=True, exist_ok=True)
+        copy_file_atomic(
+            output_dir / "checkpoints" / facts["evaluated_checkpoint"]["file"], store / "model.ckpt"
+        )
+        write_json_atomic(done, facts)
+    return model, trainer, {**facts, "checkpoint_source": "trained"}
