@@ -12,6 +12,18 @@ generates the dev split with fixed noise and logs, in original units (the data m
 
 Iterations: under manual optimization Lightning's `global_step` counts every optimizer step, so a model
 declares `steps_per_iteration` and the training script converts an iteration budget into trainer steps.
+
+Where a new model goes: one module in `gesture_lit/models/` with a subclass of `GestureModule` (its networks,
+losses, `training_step`, `generate`, and `noise_for` if it takes noise; `speech_dim` and `pose_dim` arrive
+from the data, `gesture_lit.training.build_model`), and one config `conf/model/<name>.yaml` naming the class
+(`_target_`) with its arguments. With them go two one-line entries: the class in
+`gesture_lit.checkpoint.MODEL_CLASSES` (the allow-list of classes a checkpoint may name) and the config in
+`gesture_lit.eval.table.MODEL_CONFIGS` (which Table 1 row it scores).
+
+Where a new metric goes: a measure of the test split into `gesture_lit.eval.evaluate.score_samples` (or the
+motion measures it calls, `motion_measures`), which scores every model and every reference row alike; a
+dev-set measure into `validation_step` / `on_validation_epoch_end` here (distances between samples come
+from `gesture_lit.eval.evaluate.sample_distances`, shared by both).
 """
 
 from __future__ import annotations
