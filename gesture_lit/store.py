@@ -119,6 +119,8 @@ def file_lock(path: Path):
 
 
 def reuse_allowed(cfg: DictConfig) -> bool:
+    """Whether this run may use the store: `reuse_trained` is on, and it neither resumes a checkpoint
+    (`ckpt_path`, `resume`) nor trains data-parallel (a ddp strategy)."""
     strategy = str(cfg.trainer.get("strategy", ""))
     resuming = cfg.get("ckpt_path") is not None or cfg.get("resume") is not None
     return bool(cfg.get("reuse_trained", True)) and "ddp" not in strategy and not resuming
