@@ -239,7 +239,7 @@ def total_variation(p: dict[str, float], q: dict[str, float]) -> float:
         values = np.array(list(d.values()), dtype=np.float64)
         if not (np.all(np.isfinite(values)) and np.all(values >= 0) and abs(values.sum() - 1.0) < 1e-6):
             raise ValueError(f"{name}: expected probabilities (non-negative, summing to 1), got {dict(d)}")
-    keys = set(p) | set(q)
+    keys = sorted(set(p) | set(q))  # sorted: a set's order (and so the float sum) varies with PYTHONHASHSEED
     return float(0.5 * sum(abs(p.get(k, 0.0) - q.get(k, 0.0)) for k in keys))
 
 
