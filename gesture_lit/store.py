@@ -57,6 +57,11 @@ EVALUATION_ONLY_KEYS = (
 )
 
 
+# The config's shared settings (conf/train.yaml): each model config takes what it uses by interpolation, so once
+# resolved they are in `model`; the sections themselves also hold other models' settings, which must not make a
+# model train again (a new baseline setting retrained every GAN).
+SHARED_SECTIONS = ("net", "gan", "baseline")
+
 # Part of every training signature: bump it when a change to the training code changes what a given config
 # trains (stored models of the old code are then not reused).
 TRAINING_CODE_VERSION = 3  # 3: unroll_style=official no longer restores D (issue 14)
@@ -80,6 +85,8 @@ def training_signature(cfg: DictConfig) -> str:
         if isinstance(node, dict):
             node.pop(leaf, None)
     tree.get("data", {}).pop("cache_dir", None)  # where features are cached does not change them
+    for section in SHARED_SECTIONS:  # resolved into the model's own keys above; the rest is other models'
+        tree.pop(section, None)
     if trained_with:
         tree["training_noise"] = trained_with
     tree["training_code_version"] = TRAINING_CODE_VERSION

@@ -83,3 +83,18 @@ def test_every_corpus_option_keeps_the_shared_base(tmp_path):
         cfg = compose_config([f"data={option}"], tmp_path, tmp_path / "cache")
         assert cfg.data._target_ == "gesture_lit.data.datamodule.GestureDataModule"
         assert cfg.data.fps == 20.0 and len(cfg.data.joints) == 11 and cfg.data.batch_size == 32
+
+
+def test_a_setting_of_another_model_does_not_change_a_models_training_signature(tmp_path):
+    from gesture_lit.store import training_signature
+
+    def signature(*overrides):
+        return training_signature(compose_config(list(overrides), tmp_path, tmp_path / "cache"))
+
+    gan, baseline = "model=unrolled_cgan", "model=baseline"
+    assert signature(gan, "baseline.lr_autoencoder=0.5") == signature(gan)
+    assert signature(baseline, "gan.lr=0.5", "net.hidden_size=8") == signature(baseline)
+    # ... while what the model uses does
+    assert signature(baseline, "baseline.lr_autoencoder=0.5") != signature(baseline)
+    assert signature(gan, "gan.lr=0.5") != signature(gan)
+    assert signature(gan, "net.hidden_size=8") != signature(gan)
