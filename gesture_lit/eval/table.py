@@ -180,6 +180,16 @@ def row_name(
     return "Unrolled-CGAN*" if unrolled else "CGAN*"
 
 
+def override_values(overrides: list[str]) -> dict[str, str]:
+    """key -> value of a job's `key=value` and `+key=value` overrides (deletions `~key` left out)."""
+    values = {}
+    for override in overrides:
+        key, sep, value = override.lstrip("+").partition("=")
+        if sep and not key.startswith("~"):
+            values[key] = value
+    return values
+
+
 def row_from_overrides(overrides: list[str]) -> str:
     """The Table 1 row a job scores, from its Hydra overrides (for metrics.json files without "row").
 
@@ -188,11 +198,7 @@ def row_from_overrides(overrides: list[str]) -> str:
     model); cgan with noise=variating -> "CGAN (F=<noise.F>)**"; no model override -> train.yaml's default
     (proposed); an unknown model -> its override string.
     """
-    values = {}
-    for override in overrides:
-        key, sep, value = override.lstrip("+").partition("=")
-        if sep and not key.startswith("~"):
-            values[key] = value
+    values = override_values(overrides)
     model = values.get("model", DEFAULT_MODEL)
     if model not in MODEL_CONFIGS:
         return f"model={model}"
@@ -431,14 +437,10 @@ def job_seed(job: JobResult) -> int | None:
     if isinstance(seed, int) and not isinstance(seed, bool):
         return seed
     try:
-        overrides = read_overrides(job.folder)
+        value = override_values(read_overrides(job.folder)).get("seed", "")
     except ValueError:
         return None
-    for override in overrides:
-        key, _, value = override.lstrip("+").partition("=")
-        if key == "seed" and value.lstrip("-").isdigit():
-            return int(value)
-    return None
+    return int(value) if value.lstrip("-").isdigit() else None
 
 
 @dataclass
