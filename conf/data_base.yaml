@@ -12,7 +12,8 @@ align_tolerance_s: 1.0      # larger speech/motion duration mismatch is an error
 n_mfcc: 26                  # MFCCs per frame for the deterministic baseline
 batch_size: 32              # m in Algorithm 1: random whole sequences per batch
 iterations_per_epoch: null  # iterations between epoch ends; null: one pass over the training set
-chunk_frames: null          # null trains on whole utterances (paper); an int cuts them into chunks
+train_crop_frames: null     # training crop in frames (at fps): null trains on whole utterances (paper),
+                            # an int cuts each training utterance into crops that long (dev and test stay whole)
 eval_batch_size: 16
 num_workers: 0
 seed: ${seed}

@@ -28,7 +28,7 @@ torch_threads: 1
 
 # Keep freed memory in the process (glibc's malloc otherwise unmaps every block above 32 MiB on free, and the
 # next LSTM call faults its pages in again): 12.3-13.1 s -> 10.5-11.6 s per iteration at the paper's sizes
-# on whole sequences; no change at the quick preset's 3 s chunks. It costs memory: there, 4.6 GiB resident
+# on whole sequences; no change at the quick preset's 3 s training crops. It costs memory: there, 4.6 GiB resident
 # instead of a 2.0 GiB peak (the heap fragments and is not returned). No effect where the C library is not
 # glibc; false leaves malloc alone. See gesture_lit/memory.py.
 keep_freed_memory: true

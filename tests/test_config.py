@@ -12,7 +12,7 @@ def test_paper_preset_turns_every_deviation_off(tmp_path):
     assert cfg.model.discriminator_standardize is False
     assert cfg.model.lr_generator == cfg.model.lr_discriminator == 1e-4
     assert cfg.gan.unroll_steps == 10 and cfg.gan.gradient_clip is None
-    assert cfg.data.chunk_frames is None and cfg.data.motion_scaling == "per_dimension"
+    assert cfg.data.train_crop_frames is None and cfg.data.motion_scaling == "per_dimension"
     assert cfg.eval.checkpoint == "last"
     assert cfg.baseline.lr_autoencoder == 1e-4  # Kucherenko et al.'s
 

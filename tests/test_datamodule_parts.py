@@ -1,11 +1,11 @@
-"""Scalers, padding, Algorithm-1 batch sampling and chunking (no files needed)."""
+"""Scalers, padding, Algorithm-1 batch sampling and the training crop (no files needed)."""
 
 import numpy as np
 import pytest
 import torch
 
 from gesture_lit.data.batches import pad_collate, split_batch
-from gesture_lit.data.datamodule import MinMaxScaler, RandomBatchSampler, chunk_sequences
+from gesture_lit.data.datamodule import MinMaxScaler, RandomBatchSampler, crop_sequences
 
 
 def test_min_max_scaler_maps_training_range_to_minus_one_one_and_inverts():
@@ -68,15 +68,15 @@ def test_random_batch_sampler_caps_batch_at_corpus_size():
     assert [sorted(ix) for ix in sampler] == [[0, 1, 2]]
 
 
-def test_chunk_sequences_cuts_training_utterances():
+def test_crop_sequences_cuts_training_utterances():
     items = [{k: np.arange(100)[:, None].repeat(2, 1) for k in ("speech", "mfcc", "motion")}]
-    chunks, names = chunk_sequences(items, ["u"], 40)
-    assert [len(c["motion"]) for c in chunks] == [40, 40, 20]
+    crops, names = crop_sequences(items, ["u"], 40)
+    assert [len(c["motion"]) for c in crops] == [40, 40, 20]
     assert names == ["u@0", "u@40", "u@80"]
-    chunks, _ = chunk_sequences(items, ["u"], 45)  # remainder of 10 < half a chunk is dropped
-    assert [len(c["motion"]) for c in chunks] == [45, 45]
+    crops, _ = crop_sequences(items, ["u"], 45)  # remainder of 10 < half a crop is dropped
+    assert [len(c["motion"]) for c in crops] == [45, 45]
     short = [{k: np.zeros((10, 2)) for k in ("speech", "mfcc", "motion")}]
-    assert len(chunk_sequences(short, ["s"], 40)[0][0]["motion"]) == 10
+    assert len(crop_sequences(short, ["s"], 40)[0][0]["motion"]) == 10
 
 
 def test_shared_range_scaler_keeps_relative_sizes():

@@ -19,7 +19,7 @@ gan:
   discriminator_standardize: false  # D sees the poses as G makes them
 data:
   batch_size: 32
-  chunk_frames: null      # whole sequences
+  train_crop_frames: null # whole sequences
 trainer:
   max_steps: 1000         # the paper keeps the generator of iteration 1000
   val_check_interval: 100

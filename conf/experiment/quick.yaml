@@ -26,7 +26,7 @@ gan:
   discriminator_standardize: true
   mode_seeking_weight: 0.0  # 1.0 kept D alive but made samples 3-6x as spread as the real motion (dev -80 to -105)
 data:
-  chunk_frames: 60       # paper: whole sequences; 3 s chunks make an iteration ~4x cheaper
+  train_crop_frames: 60  # paper: whole sequences; 3 s crops make an iteration ~4x cheaper
   motion_scaling: shared_range  # paper: per dimension; see gesture_lit/data/datamodule.py MinMaxScaler
 trainer:
   # iterations; paper: 1000. With the options above dev KDE peaked at 200-300 iterations (3 seeds: -64, -58,

@@ -103,7 +103,7 @@ class MinMaxScaler:
 
 
 class SequenceDataset(Dataset):
-    """Whole (or chunked) utterances as dicts of float32 tensors plus their name."""
+    """Whole (or cropped, `crop_sequences`) utterances as dicts of float32 tensors plus their name."""
 
     def __init__(self, items: Sequence[dict[str, np.ndarray]], names: Sequence[str]):
         self.items = list(items)
@@ -162,19 +162,20 @@ class RandomBatchSampler(Sampler[list[int]]):
             yield indices
 
 
-def chunk_sequences(
-    items: Sequence[dict[str, np.ndarray]], names: Sequence[str], chunk_frames: int
+def crop_sequences(
+    items: Sequence[dict[str, np.ndarray]], names: Sequence[str], train_crop_frames: int
 ) -> tuple[list[dict[str, np.ndarray]], list[str]]:
-    """Cut each utterance into non-overlapping chunks of `chunk_frames` frames (a shorter remainder of at least
-    half a chunk is kept, as is a whole utterance shorter than one chunk)."""
-    chunks, chunk_names = [], []
+    """Cut each training utterance into non-overlapping crops of `train_crop_frames` frames (at the data's
+    fps, 20 by default); a shorter remainder of at least half a crop is kept, as is a whole utterance shorter
+    than one crop. Each crop is named `<utterance>@<first frame>`."""
+    crops, crop_names = [], []
     for item, name in zip(items, names):
         length = len(item["motion"])
-        starts = range(0, max(length - chunk_frames // 2 + 1, 1), chunk_frames)
+        starts = range(0, max(length - train_crop_frames // 2 + 1, 1), train_crop_frames)
         for start in starts:
-            chunks.append({k: item[k][start : start + chunk_frames] for k in ARRAY_KEYS})
-            chunk_names.append(f"{name}@{start}")
-    return chunks, chunk_names
+            crops.append({k: item[k][start : start + train_crop_frames] for k in ARRAY_KEYS})
+            crop_names.append(f"{name}@{start}")
+    return crops, crop_names
 
 
 class GestureDataModule(L.LightningDataModule):
@@ -188,7 +189,8 @@ class GestureDataModule(L.LightningDataModule):
         batch_size: sequences per random training batch (m in Algorithm 1; 32 in the paper).
         batches_per_iteration: independent random batches per training iteration (set by the model).
         iterations_per_epoch: training iterations between epoch ends (validation); default one pass.
-        chunk_frames: None trains on whole utterances (the paper); an int cuts training utterances into chunks.
+        train_crop_frames: None trains on whole utterances (the paper); an int cuts the training utterances
+            into crops of that many frames (at `fps`; see `crop_sequences`). Dev and test stay whole.
         eval_batch_size: sequences per dev/test batch (in file order).
         num_workers: DataLoader workers.
         seed: seed of the training batch sampler.
@@ -210,7 +212,7 @@ class GestureDataModule(L.LightningDataModule):
         batch_size: int = 32,
         batches_per_iteration: int = 1,
         iterations_per_epoch: int | None = None,
-        chunk_frames: int | None = None,
+        train_crop_frames: int | None = None,
         eval_batch_size: int = 16,
         num_workers: int = 0,
         seed: int = 0,
@@ -235,12 +237,12 @@ class GestureDataModule(L.LightningDataModule):
         )
         if batch_size < 1 or batches_per_iteration < 1:
             raise ValueError("batch_size and batches_per_iteration must be >= 1")
-        if chunk_frames is not None and chunk_frames < 2:
-            raise ValueError(f"chunk_frames must be None or >= 2, got {chunk_frames}")
+        if train_crop_frames is not None and train_crop_frames < 2:
+            raise ValueError(f"data.train_crop_frames must be None or >= 2, got {train_crop_frames}")
         self.batch_size = batch_size
         self.batches_per_iteration = batches_per_iteration
         self.iterations_per_epoch = iterations_per_epoch
-        self.chunk_frames = chunk_frames
+        self.train_crop_frames = train_crop_frames
         self.eval_batch_size = eval_batch_size
         self.num_workers = num_workers
         self.seed = seed
@@ -288,8 +290,8 @@ class GestureDataModule(L.LightningDataModule):
         for split in ("train", "dev", "test"):
             items = [self.scale(item) for item in self.features[split]]
             names = [u.name for u in self.splits[split]]
-            if split == "train" and self.chunk_frames:
-                items, names = chunk_sequences(items, names, self.chunk_frames)
+            if split == "train" and self.train_crop_frames:
+                items, names = crop_sequences(items, names, self.train_crop_frames)
             self.datasets[split] = SequenceDataset(items, names)
 
     def scale(self, item: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
