@@ -8,6 +8,8 @@
   feature settings (the stored config's `data` entries) and the BVH skeleton for the export
   (`GestureDataModule.state_dict`, see `gesture_lit.skeleton.skeleton_to_data`).
 
+Hyper-parameters a checkpoint stores under an old name are read under today's (`RENAMED_HYPER_PARAMETERS`).
+
 `load_run` is the one loader of a trained run (used by `train.py`'s trained-model store and by
 `generate.py`): the model with a run's evaluation settings applied, and what generation needs beside it.
 A new model class is added to `MODEL_CLASSES` (one line) beside its module and config.
@@ -38,7 +40,14 @@ MODEL_CLASSES = {
 }
 
 # Model arguments that change how a trained model generates, not what was trained: a run may set them anew.
-EVALUATION_MODEL_KEYS = ("eval_noise", "chunk_frames", "p_repeat")
+EVALUATION_MODEL_KEYS = ("eval_noise", "F", "p_repeat")
+
+# Hyper-parameters renamed since checkpoints were first written: old name -> today's. A checkpoint that
+# stores an old name loads with today's (the same setting, the same value), so every model trained before a
+# rename still loads, the shipped one included.
+RENAMED_HYPER_PARAMETERS = {
+    "chunk_frames": "F",  # Algorithm 2's chunk length in frames (noise.F), named F all the way down (issue 13)
+}
 
 
 # A checkpoint written by `write_generation_checkpoint` lacks the weights under these prefixes (the critic's).
@@ -128,6 +137,13 @@ def load_run(path: str | Path, target: str | None = None, **evaluation_settings)
     return TrainedRun(model, state["config"], scalers, skeleton)
 
 
+def current_names(hparams: dict) -> dict:
+    """Stored hyper-parameters under today's names (`RENAMED_HYPER_PARAMETERS`); where a checkpoint stores
+    both an old name and its new one, the new one's value is kept."""
+    old = {RENAMED_HYPER_PARAMETERS[k]: v for k, v in hparams.items() if k in RENAMED_HYPER_PARAMETERS}
+    return old | {k: v for k, v in hparams.items() if k not in RENAMED_HYPER_PARAMETERS}
+
+
 def _model_from_state(state: dict, path: str | Path, target: str | None, evaluation_settings: dict):
     """`load_model` on a checkpoint's contents already read (`read_checkpoint`)."""
     if target is None:
@@ -139,6 +155,7 @@ def _model_from_state(state: dict, path: str | Path, target: str | None, evaluat
     hparams = dict(state.get("hyper_parameters") or {})
     if any(not isinstance(k, str) or k.startswith("_") for k in hparams):
         raise CheckpointError(f"{path}: unexpected hyper-parameter names {sorted(map(str, hparams))}")
+    hparams = current_names(hparams)
     hparams.update({k: v for k, v in evaluation_settings.items() if v is not None and k in hparams})
     generation_only = bool(state.get(GENERATION_ONLY))
     try:

@@ -198,14 +198,14 @@ def make_folder(out: Path) -> None:
 def noise_settings(cfg: DictConfig) -> tuple[str | None, int | None, float | None]:
     """(kind, F, p_repeat) given on the command line (None: the checkpoint's), checked."""
     noise = cfg.get("noise") or {}
-    kind, chunk, p_repeat = noise.get("kind"), noise.get("F"), noise.get("p_repeat")
-    if chunk is not None:
-        chunk = check_integer(chunk, "noise.F", 1, error=GenerateError)
+    kind, F, p_repeat = noise.get("kind"), noise.get("F"), noise.get("p_repeat")
+    if F is not None:
+        F = check_integer(F, "noise.F", 1, error=GenerateError)
     if p_repeat is not None:
         if isinstance(p_repeat, bool) or not isinstance(p_repeat, (int, float)) or not 0.0 <= p_repeat <= 1.0:
             raise GenerateError(f"noise.p_repeat must be a probability from 0 to 1, got {p_repeat!r}")
         p_repeat = float(p_repeat)
-    return kind, chunk, p_repeat
+    return kind, F, p_repeat
 
 
 def run(cfg: DictConfig) -> list[Path]:
@@ -214,7 +214,7 @@ def run(cfg: DictConfig) -> list[Path]:
     if OmegaConf.is_missing(cfg, "audio"):
         raise GenerateError("audio=<wav file or folder> is required")
     wavs = speech_files(cfg.audio)
-    kind, chunk, p_repeat = noise_settings(cfg)
+    kind, F, p_repeat = noise_settings(cfg)
     seed = check_integer(cfg.seed, "seed", None, error=GenerateError)
     samples = check_integer(cfg.samples, "samples", 1, error=GenerateError)
     video = want_video(cfg.video)
@@ -224,12 +224,10 @@ def run(cfg: DictConfig) -> list[Path]:
     from gesture_lit.checkpoint import CheckpointError, load_run
 
     try:
-        model, config, scalers, skeleton = load_run(
-            checkpoint, eval_noise=kind, chunk_frames=chunk, p_repeat=p_repeat
-        )
+        model, config, scalers, skeleton = load_run(checkpoint, eval_noise=kind, F=F, p_repeat=p_repeat)
     except CheckpointError as error:
         raise GenerateError(str(error)) from None
-    given = {"noise": kind, "noise.F": chunk, "noise.p_repeat": p_repeat}
+    given = {"noise": kind, "noise.F": F, "noise.p_repeat": p_repeat}
     noise_options = [f"{key}={value}" for key, value in given.items() if value is not None]
     if noise_options and not model.is_generative:
         print(

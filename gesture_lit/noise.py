@@ -51,7 +51,7 @@ def repeat_noise(
 def variating_noise(
     n_frames: int,
     noise_dim: int,
-    chunk_frames: int = 40,
+    F: int = 40,
     p_repeat: float = 0.5,
     generator: torch.Generator | None = None,
     device: torch.device | str | None = None,
@@ -61,17 +61,18 @@ def variating_noise(
     Args:
         n_frames: T, number of frames (>= 1).
         noise_dim: size of each z (>= 1).
-        chunk_frames: F, frames per chunk (>= 1); chunk k covers frames [k * F, min((k + 1) * F, T)).
+        F: Algorithm 2's chunk length, in frames at the data's frame rate (20 fps: F = 40 is 2 s), >= 1;
+            chunk k covers frames [k * F, min((k + 1) * F, T)).
         p_repeat: probability that a chunk reuses the previous chunk's z instead of drawing a fresh one.
         generator: optional torch.Generator for reproducible draws.
         device: where the result goes (sampling happens on the generator's device).
     """
     n_frames = check_integer(n_frames, "n_frames", where="noise.py")
     noise_dim = check_integer(noise_dim, "noise_dim", where="noise.py")
-    chunk_frames = check_integer(chunk_frames, "chunk_frames", where="noise.py")
+    F = check_integer(F, "F", where="noise.py")
     p_repeat = _check_probability("p_repeat", p_repeat)
 
-    n_chunks = math.ceil(n_frames / chunk_frames)
+    n_chunks = math.ceil(n_frames / F)
     sample_device = _sample_device(generator, device)
     # Every chunk draws a candidate and every boundary a coin, whatever the outcome, so the random stream
     # consumed depends only on (T, F, noise_dim).
@@ -81,7 +82,7 @@ def variating_noise(
     # Chunk k uses the candidate of the latest fresh chunk at or before k.
     chunk_ids = torch.arange(n_chunks, device=sample_device)
     source = torch.cummax(torch.where(is_fresh, chunk_ids, torch.zeros_like(chunk_ids)), dim=0).values
-    frames = fresh[source].repeat_interleave(chunk_frames, dim=0)[:n_frames]
+    frames = fresh[source].repeat_interleave(F, dim=0)[:n_frames]
     return frames.to(device) if device is not None else frames
 
 
@@ -105,14 +106,15 @@ def _lengths_list(lengths: torch.Tensor | Sequence[int]) -> list[int]:
 def variating_noise_batch(
     lengths: torch.Tensor | Sequence[int],
     noise_dim: int,
-    chunk_frames: int = 40,
+    F: int = 40,
     p_repeat: float = 0.5,
     generator: torch.Generator | None = None,
     max_len: int | None = None,
 ) -> torch.Tensor:
     """Algorithm 2 noise for a padded batch: (B, T_max, noise_dim), zeros on padded frames.
 
-    Each sequence gets its own chunk sequence starting at its frame 0. T_max is max(lengths) unless
+    Each sequence gets its own chunk sequence (chunks of F frames, see `variating_noise`) starting at its
+    frame 0. T_max is max(lengths) unless
     `max_len` is given (for batches padded beyond their longest sequence). The result is on the device of
     `lengths` when it is a tensor.
     """
@@ -126,7 +128,7 @@ def variating_noise_batch(
 
     rows = []
     for n in values:
-        z = variating_noise(n, noise_dim, chunk_frames, p_repeat, generator=generator)
+        z = variating_noise(n, noise_dim, F, p_repeat, generator=generator)
         rows.append(torch.cat([z, z.new_zeros(max_len - n, noise_dim)]))
     batch = torch.stack(rows)
     return batch.to(device) if device is not None else batch
@@ -136,7 +138,7 @@ def make_noise(
     kind: str,
     lengths: torch.Tensor | Sequence[int],
     noise_dim: int,
-    chunk_frames: int = 40,
+    F: int = 40,
     p_repeat: float = 0.5,
     generator: torch.Generator | None = None,
     max_len: int | None = None,
@@ -144,7 +146,7 @@ def make_noise(
     """Noise of the given kind for a batch with these (B,) lengths.
 
     "repeat" -> (B, noise_dim); "variating" -> (B, T_max, noise_dim) (see `variating_noise_batch`).
-    chunk_frames and p_repeat only matter for "variating".
+    F (Algorithm 2's chunk length, frames at 20 fps) and p_repeat only matter for "variating".
     """
     if kind not in NOISE_KINDS:
         raise ValueError(f"noise.py: unknown noise kind {kind!r}; valid kinds are {', '.join(NOISE_KINDS)}")
@@ -152,6 +154,4 @@ def make_noise(
         values = _lengths_list(lengths)
         device = lengths.device if isinstance(lengths, torch.Tensor) else None
         return repeat_noise(len(values), noise_dim, generator=generator, device=device)
-    return variating_noise_batch(
-        lengths, noise_dim, chunk_frames, p_repeat, generator=generator, max_len=max_len
-    )
+    return variating_noise_batch(lengths, noise_dim, F, p_repeat, generator=generator, max_len=max_len)

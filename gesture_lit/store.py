@@ -45,7 +45,7 @@ EVALUATION_ONLY_KEYS = (
     "keep_freed_memory",
     "reuse_trained",
     "model.eval_noise",
-    "model.chunk_frames",
+    "model.F",
     "model.p_repeat",
     "model.figure_every",
     "trainer.enable_progress_bar",
@@ -71,11 +71,9 @@ def training_signature(cfg: DictConfig) -> str:
     """A digest of everything that determines the trained weights (data, model, training, seed, code version)."""
     tree = OmegaConf.to_container(cfg, resolve=True)
     model = tree.get("model") or {}
-    # Trained with Algorithm 2's noise, its chunk length and repeat probability shape the weights.
+    # Trained with Algorithm 2's noise, its chunk length F and repeat probability shape the weights.
     trained_with = (
-        {k: model.get(k) for k in ("chunk_frames", "p_repeat")}
-        if model.get("train_noise") == "variating"
-        else {}
+        {k: model.get(k) for k in ("F", "p_repeat")} if model.get("train_noise") == "variating" else {}
     )
     for dotted in EVALUATION_ONLY_KEYS:
         *parents, leaf = dotted.split(".")
@@ -134,7 +132,7 @@ def reuse_allowed(cfg: DictConfig) -> bool:
 
 
 def load_trained(cfg: DictConfig, checkpoint: Path):
-    """A stored model with this run's evaluation settings (noise kind, chunk length) applied."""
+    """A stored model with this run's evaluation settings (noise kind, chunk length F) applied."""
     settings = {k: cfg.model[k] for k in EVALUATION_MODEL_KEYS if k in cfg.model}
     return load_run(checkpoint, target=cfg.model._target_, **settings).model
 

@@ -161,9 +161,7 @@ def table_row(cfg: DictConfig, model) -> str:
         return row_name(False, False, False)
     hp = model.hparams
     unrolled, variating = hp.unroll_steps > 0, hp.eval_noise == "variating"
-    return row_name(
-        True, unrolled, variating, hp.chunk_frames, hp.unroll_style, hp.train_noise == "variating"
-    )
+    return row_name(True, unrolled, variating, hp.F, hp.unroll_style, hp.train_noise == "variating")
 
 
 def resume_checkpoint(cfg: DictConfig) -> str | None:

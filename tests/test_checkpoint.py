@@ -6,7 +6,7 @@ import torch
 from conftest import compose_config
 from test_generate import tone_wav
 
-from gesture_lit.checkpoint import CheckpointError, load_model
+from gesture_lit.checkpoint import CheckpointError, load_model, load_run
 from gesture_lit.generate import main
 from gesture_lit.training import train
 
@@ -80,13 +80,36 @@ def test_a_truncated_checkpoint_is_named_in_one_line(checkpoint, tmp_path):
 
 def test_evaluation_settings_apply_and_training_ones_are_refused(checkpoint):
     stored = load_model(checkpoint)
-    model = load_model(checkpoint, eval_noise="variating", chunk_frames=20)
-    assert (model.hparams.eval_noise, model.hparams.chunk_frames) == ("variating", 20)
+    model = load_model(checkpoint, eval_noise="variating", F=20)
+    assert (model.hparams.eval_noise, model.hparams.F) == ("variating", 20)
     assert stored.hparams.eval_noise == "repeat" and not model.training
     for a, b in zip(model.state_dict().values(), stored.state_dict().values()):
         assert torch.equal(a, b)
     with pytest.raises(ValueError, match="not evaluation settings"):
         load_model(checkpoint, unroll_steps=3)
+
+
+def test_a_checkpoint_written_before_a_rename_loads_under_todays_names(checkpoint, tmp_path):
+    def store_the_old_name(state):  # checkpoints written before issue 13 call F chunk_frames
+        hparams = state["hyper_parameters"]
+        hparams["chunk_frames"] = 30
+        del hparams["F"]
+
+    old = crafted(checkpoint, tmp_path, store_the_old_name)
+    assert "chunk_frames" in torch.load(old, map_location="cpu", weights_only=True)["hyper_parameters"]
+    model = load_model(old)
+    assert model.hparams.F == 30 and "chunk_frames" not in model.hparams
+    assert load_run(old, eval_noise="variating", F=20).model.hparams.F == 20  # set anew as today's name
+    for a, b in zip(model.state_dict().values(), load_model(checkpoint).state_dict().values()):
+        assert torch.equal(a, b)
+
+
+def test_the_shipped_model_loads_with_its_chunk_length():
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    model, config, _, _ = load_run(SHIPPED_CHECKPOINT)
+    assert (model.hparams.eval_noise, model.hparams.F, model.hparams.p_repeat) == ("variating", 40, 0.5)
+    assert config["noise"]["F"] == 40
 
 
 def test_a_run_with_every_model_option_saves_a_checkpoint_that_loads_as_data(tmp_path, shared_cache):

@@ -48,9 +48,7 @@ def test_ablation_runs_name_their_table_rows(tmp_path):
     from gesture_lit.training import table_row
 
     def row(**hparams):
-        defaults = dict(
-            unroll_steps=5, unroll_style="paper", eval_noise="repeat", train_noise="repeat", chunk_frames=40
-        )
+        defaults = dict(unroll_steps=5, unroll_style="paper", eval_noise="repeat", train_noise="repeat", F=40)
         return table_row(
             None, SimpleNamespace(is_generative=True, hparams=SimpleNamespace(**(defaults | hparams)))
         )

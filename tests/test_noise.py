@@ -13,34 +13,34 @@ def seeded(seed: int) -> torch.Generator:
     return torch.Generator().manual_seed(seed)
 
 
-def chunk_vectors(z: torch.Tensor, chunk_frames: int) -> list[torch.Tensor]:
+def chunk_vectors(z: torch.Tensor, F: int) -> list[torch.Tensor]:
     """Split a (T, d) noise sequence into its chunks of F frames (the last one possibly shorter)."""
-    return list(torch.split(z, chunk_frames, dim=0))
+    return list(torch.split(z, F, dim=0))
 
 
-def repeat_flags(z: torch.Tensor, chunk_frames: int) -> list[bool]:
+def repeat_flags(z: torch.Tensor, F: int) -> list[bool]:
     """For each chunk boundary: True where the chunk reuses the previous chunk's vector."""
-    chunks = chunk_vectors(z, chunk_frames)
+    chunks = chunk_vectors(z, F)
     return [torch.equal(a[0], b[0]) for a, b in zip(chunks[:-1], chunks[1:], strict=True)]
 
 
 @pytest.mark.parametrize(
-    ("n_frames", "chunk_frames"), [(100, 40), (120, 40), (37, 5), (7, 1), (3, 40), (41, 40), (1, 1)]
+    ("n_frames", "F"), [(100, 40), (120, 40), (37, 5), (7, 1), (3, 40), (41, 40), (1, 1)]
 )
-def test_chunk_structure(n_frames: int, chunk_frames: int):
+def test_chunk_structure(n_frames: int, F: int):
     noise_dim = 6
-    z = variating_noise(n_frames, noise_dim, chunk_frames, p_repeat=0.5, generator=seeded(n_frames))
+    z = variating_noise(n_frames, noise_dim, F, p_repeat=0.5, generator=seeded(n_frames))
     assert z.shape == (n_frames, noise_dim)
-    chunks = chunk_vectors(z, chunk_frames)
-    assert len(chunks) == math.ceil(n_frames / chunk_frames)
+    chunks = chunk_vectors(z, F)
+    assert len(chunks) == math.ceil(n_frames / F)
     # last chunk is cut to fit T
-    assert chunks[-1].shape[0] == n_frames - (len(chunks) - 1) * chunk_frames
+    assert chunks[-1].shape[0] == n_frames - (len(chunks) - 1) * F
     # within a chunk every frame is the same vector
     for chunk in chunks:
         assert torch.equal(chunk, chunk[:1].expand_as(chunk))
     # the vector can only change at multiples of F
     for t in range(1, n_frames):
-        if t % chunk_frames != 0:
+        if t % F != 0:
             assert torch.equal(z[t], z[t - 1]), f"noise changed at frame {t}, not a chunk boundary"
     # consecutive chunks are the same vector or entirely different (a fresh draw), never partially equal
     for a, b in zip(chunks[:-1], chunks[1:], strict=True):
@@ -112,9 +112,9 @@ def test_short_sequence_is_one_chunk():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"chunk_frames": 0}, "chunk_frames"),
-        ({"chunk_frames": -3}, "chunk_frames"),
-        ({"chunk_frames": 2.5}, "chunk_frames"),
+        ({"F": 0}, "F must be"),
+        ({"F": -3}, "F must be"),
+        ({"F": 2.5}, "F must be"),
         ({"p_repeat": -0.1}, "p_repeat"),
         ({"p_repeat": 1.01}, "p_repeat"),
         ({"p_repeat": float("nan")}, "p_repeat"),
@@ -124,14 +124,14 @@ def test_short_sequence_is_one_chunk():
     ],
 )
 def test_variating_noise_bad_args(kwargs: dict, message: str):
-    args = {"n_frames": 20, "noise_dim": 4, "chunk_frames": 5, "p_repeat": 0.5} | kwargs
+    args = {"n_frames": 20, "noise_dim": 4, "F": 5, "p_repeat": 0.5} | kwargs
     with pytest.raises(ValueError, match=message):
         variating_noise(**args)
 
 
 def test_variating_noise_batch():
     lengths = torch.tensor([25, 7, 40])
-    z = variating_noise_batch(lengths, 3, chunk_frames=8, p_repeat=0.5, generator=seeded(3))
+    z = variating_noise_batch(lengths, 3, F=8, p_repeat=0.5, generator=seeded(3))
     assert z.shape == (3, 40, 3)
     for i, n in enumerate(lengths.tolist()):
         assert torch.equal(z[i, n:], torch.zeros_like(z[i, n:]))
@@ -166,7 +166,7 @@ def test_repeat_noise():
 def test_make_noise_dispatch():
     lengths = torch.tensor([12, 30])
     assert make_noise("repeat", lengths, 10).shape == (2, 10)
-    v = make_noise("variating", lengths, 10, chunk_frames=5, p_repeat=0.0, generator=seeded(0))
+    v = make_noise("variating", lengths, 10, F=5, p_repeat=0.0, generator=seeded(0))
     assert v.shape == (2, 30, 10)
     assert len(repeat_flags(v[1], 5)) == 5 and not any(repeat_flags(v[1], 5))
     with pytest.raises(ValueError, match="repeat, variating"):

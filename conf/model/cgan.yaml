@@ -12,8 +12,8 @@ unroll_style: ${gan.unroll_style}
 gradient_clip: ${gan.gradient_clip}
 train_noise: repeat              # one z per sequence during training (paper)
 eval_noise: ${noise.kind}        # noise kind for validation and generation
-chunk_frames: ${noise.F}
-p_repeat: ${noise.p_repeat}
+F: ${noise.F}                    # Algorithm 2's chunk length in frames at 20 fps (conf/noise/)
+p_repeat: ${noise.p_repeat}      # Algorithm 2's repeat probability (conf/noise/)
 skeleton_output: ${net.skeleton_output}  # G's skeleton-keeping output layer (conf/train.yaml net)
 ema_decay: ${gan.ema_decay}      # evaluate with a moving average of G's weights (conf/train.yaml gan)
 mode_seeking_weight: ${gan.mode_seeking_weight}  # G pays for ignoring its noise (conf/train.yaml gan)

@@ -75,7 +75,9 @@ class GanModule(GestureModule):
         gradient_clip: max gradient norm for both networks; None disables clipping.
         train_noise: noise kind during training ("repeat": one z per sequence, as in the paper).
         eval_noise: noise kind for validation and generation ("variating" is Algorithm 2, the Proposed rows).
-        chunk_frames, p_repeat: Algorithm 2's chunk length F and repeat probability.
+        F: Algorithm 2's chunk length, in frames at the data's frame rate (20 fps: F = 40 is 2 s), the config's
+            `noise.F`: variating noise draws or repeats a vector every F frames.
+        p_repeat: Algorithm 2's probability that a chunk repeats the previous chunk's vector.
         skeleton_output: G ends in the skeleton-keeping layer; needs `skeleton`.
         skeleton: the data's skeleton statistics (`GestureDataModule.skeleton_statistics`, set by the
             training script like the dimensions).
@@ -104,7 +106,7 @@ class GanModule(GestureModule):
         gradient_clip: float | None = None,
         train_noise: str = "repeat",
         eval_noise: str = "repeat",
-        chunk_frames: int = 40,
+        F: int = 40,
         p_repeat: float = 0.5,
         skeleton_output: bool = False,
         skeleton: dict | None = None,
@@ -178,7 +180,7 @@ class GanModule(GestureModule):
             kind or hp.eval_noise,
             batch["lengths"],
             hp.noise_dim,
-            hp.chunk_frames,
+            hp.F,
             hp.p_repeat,
             generator=generator,
             max_len=batch["speech"].shape[1],
