@@ -21,11 +21,8 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from gesture_lit import naming
+from gesture_lit import CONFIG_DIR, naming
 from gesture_lit.interrupt import TERMINATED_STATUS, Terminated, sigterm_as_interrupt
-
-# The repository's conf/ (the package is installed in place, `pip install -e .`, as the Makefile does).
-CONFIG_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 
 # Status of the failed jobs of the multirun in progress (0: none failed); run_app returns it.
 _failed_status = 0
@@ -105,4 +102,4 @@ def command_app(
         run_job(lambda: work(cfg), config_name, bad_input, bad_status, interrupted)
 
     job.__doc__ = f"One {config_name} job (a multirun runs one per combination of the values swept)."
-    return hydra.main(version_base="1.3", config_path=CONFIG_DIR, config_name=config_name)(job)
+    return hydra.main(version_base="1.3", config_path=str(CONFIG_DIR), config_name=config_name)(job)

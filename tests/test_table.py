@@ -171,6 +171,22 @@ def test_the_row_is_derived_from_the_overrides_when_metrics_lacks_it(tmp_path, o
     assert named[row]["paper"] == PAPER_TABLE1.get(row)
 
 
+def test_what_the_overrides_leave_out_is_read_from_conf(tmp_path, monkeypatch):
+    assert table.train_default("model") == "proposed" and table.train_default("noise") == "repeat"
+    assert table.default_F("variating") == table.default_F("repeat") == "40"  # conf/noise/*.yaml's F
+    # a job's missing noise.F is its noise option's F, where it names none train.yaml's noise option's
+    (tmp_path / "noise").mkdir()
+    (tmp_path / "train.yaml").write_text("defaults:\n  - _self_\n  - model: proposed\n  - noise: repeat\n")
+    (tmp_path / "noise" / "repeat.yaml").write_text("kind: repeat\nF: 25\n")
+    (tmp_path / "noise" / "variating.yaml").write_text("kind: variating\nF: 35\n")
+    monkeypatch.setattr(table, "CONFIG_DIR", tmp_path)
+    assert table.row_from_overrides([]) == "Proposed (F=25)**"
+    assert table.row_from_overrides(["noise=variating"]) == "Proposed (F=35)**"
+    assert table.row_from_overrides(["noise=variating", "noise.F=20"]) == "Proposed (F=20)**"
+    with pytest.raises(ValueError, match="no noise option 'gaussian'"):
+        table.row_from_overrides(["noise=gaussian"])
+
+
 ROWS_OF_OVERRIDES = [
     (["model=cgan", "seed=3"], "CGAN*"),
     (["model=baseline"], "Baseline"),

@@ -9,7 +9,9 @@ seeds). Jobs of one row (several seeds) are averaged. A job that failed, or neve
 row in the table, marked with the reason; it never hides the other rows. The output is `table1.md` and
 `table1.csv`, beside the paper's numbers.
 
-Pure python + numpy + PyYAML (a Hydra dependency): no torch, so it runs anywhere the run folders are.
+Pure python + numpy + PyYAML (a Hydra dependency): no torch, so it runs anywhere the run folders are. What a
+job's overrides leave out (its model, its noise option's F) is read from the repository's conf/, where it is
+defined (`train_default`, `default_F`).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from gesture_lit import CONFIG_DIR
 from gesture_lit.atomic import write_text_atomic
 
 # Mean log-likelihood of the test set, Wu et al. 2021, Table 1 (Takeuchi corpus). The * rows generate with
@@ -60,8 +63,6 @@ MODEL_CONFIGS = {
     "unrolled_cgan": (True, True, False),
     "proposed": (True, True, True),
 }
-DEFAULT_MODEL = "proposed"  # conf/train.yaml's default, for a job whose overrides do not name a model
-DEFAULT_F = "40"  # conf/noise/*.yaml's default chunk length
 
 # Optional extra measures of a scored split (metrics["test"], or a reference): column name -> path of keys.
 MOTION_COLUMNS = {
@@ -190,25 +191,49 @@ def override_values(overrides: list[str]) -> dict[str, str]:
     return values
 
 
+def train_default(group: str) -> str:
+    """The option of config group `group` that conf/train.yaml's defaults list chooses (model -> "proposed"):
+    what a job ran with where its overrides name none."""
+    path = CONFIG_DIR / "train.yaml"
+    try:
+        defaults = yaml.safe_load(path.read_text())["defaults"]
+        return next(str(d[group]) for d in defaults if isinstance(d, dict) and group in d)
+    except (OSError, yaml.YAMLError, KeyError, TypeError, StopIteration):
+        raise ValueError(f"{path}: its defaults list chooses no {group} option") from None
+
+
+def default_F(noise: str) -> str:
+    """noise.F of the noise option `noise` (conf/noise/<noise>.yaml): Algorithm 2's chunk length in frames at
+    20 fps that a job ran with where its overrides set no noise.F."""
+    path = CONFIG_DIR / "noise" / f"{noise}.yaml"
+    try:
+        return str(yaml.safe_load(path.read_text())["F"])
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        raise ValueError(f"{path}: no noise option {noise!r} with a chunk length F") from None
+
+
 def row_from_overrides(overrides: list[str]) -> str:
     """The Table 1 row a job scores, from its Hydra overrides (for metrics.json files without "row").
 
     model=baseline|cgan|unrolled_cgan -> "Baseline" | "CGAN*" | "Unrolled-CGAN*"; model=proposed ->
-    "Proposed (F=<noise.F>)**" (noise.F defaults to 40), as is unrolled_cgan with noise=variating (the same
-    model); cgan with noise=variating -> "CGAN (F=<noise.F>)**"; no model override -> train.yaml's default
-    (proposed); an unknown model -> its override string.
+    "Proposed (F=<noise.F>)**", as is unrolled_cgan with noise=variating (the same model); cgan with
+    noise=variating -> "CGAN (F=<noise.F>)**"; an unknown model -> its override string. What the overrides
+    leave out is read from conf/: no model -> train.yaml's default (proposed), no noise.F -> the F of the
+    job's noise option (`default_F`, conf/noise/<option>.yaml; train.yaml's where it names none).
+    ValueError where conf/ does not say.
     """
     values = override_values(overrides)
-    model = values.get("model", DEFAULT_MODEL)
+    model = values.get("model") or train_default("model")
     if model not in MODEL_CONFIGS:
         return f"model={model}"
     generative, unrolled, always_variating = MODEL_CONFIGS[model]
     variating = always_variating or "variating" in (values.get("noise"), values.get("noise.kind"))
     style = values.get("gan.unroll_style", values.get("model.unroll_style", "paper"))
     trained_variating = values.get("model.train_noise") == "variating"
-    return row_name(
-        generative, unrolled, variating, values.get("noise.F", DEFAULT_F), style, trained_variating
-    )
+    F = None  # named only in the rows of variating noise
+    if generative and variating:
+        F = values.get("noise.F") or default_F(values.get("noise") or train_default("noise"))
+    return row_name(generative, unrolled, variating, F, style, trained_variating)
 
 
 def _failure_reason(metrics: dict) -> str:
