@@ -7,14 +7,17 @@ settings. `main(argv)` of each runs the app through `run_app` and returns the ex
 
     0    every file written (their paths printed on stdout, one a line)
     N    bad input (the command's own status): one line `<command>: <message>` on stderr, no partial outputs;
-         in a multirun the failing job says so and the sweep goes on, the status is N at the end
+         in a multirun the failing job says so and the sweep goes on, the status is N at the end (whichever
+         launcher runs the jobs: hydra/launcher=joblib runs them in other processes, see `FAILED_JOBS`)
     1    Hydra's own report (an unknown key, a missing config option)
     130  Ctrl-C, 143 SIGTERM: the outputs written so far are removed; a multirun stops
 """
 
 from __future__ import annotations
 
+import os
 import sys
+import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -24,29 +27,39 @@ from omegaconf import DictConfig
 from gesture_lit import CONFIG_DIR, naming
 from gesture_lit.interrupt import TERMINATED_STATUS, Terminated, sigterm_as_interrupt
 
-# Status of the failed jobs of the multirun in progress (0: none failed); run_app returns it.
-_failed_status = 0
+# The environment variable naming the file where a multirun's failing jobs write their status, one a line.
+# A job may run in another process (hydra/launcher=joblib), so the status travels in a file: `run_app` makes
+# one per command and hands its path to every job through Hydra's hydra.job.env_set, which Hydra sets in the
+# job's own process whatever launcher runs it.
+FAILED_JOBS = "GESTURE_LIT_FAILED_JOBS"
 
 
 def run_app(app: Callable[[], None], argv: Sequence[str] | None = None) -> int:
     """Run the `@hydra.main` function `app` on `argv` (default: the process's own arguments) and return
     the exit status (see the module docstring)."""
-    global _failed_status
     # Hydra names folders with ${safe_dirname:...}; registered again in case another app replaced it.
     naming.register_resolvers()
-    saved, _failed_status = sys.argv, 0
-    if argv is not None:
-        sys.argv = [saved[0] if saved else "gesture-lit", *argv]
-    try:
-        app()
-    except SystemExit as stop:
-        if stop.code is None or isinstance(stop.code, int):
-            return stop.code or 0
-        print(stop.code, file=sys.stderr)
-        return 1
-    finally:
-        sys.argv = saved
-    return _failed_status
+    saved = sys.argv
+    arguments = list(saved[1:] if argv is None else argv)
+    with tempfile.TemporaryDirectory(prefix="gesture-lit-") as folder:
+        failed = Path(folder) / "failed_jobs"
+        failed.touch()
+        sys.argv = [
+            saved[0] if saved else "gesture-lit",
+            *arguments,
+            f"++hydra.job.env_set.{FAILED_JOBS}={failed}",
+        ]
+        try:
+            app()
+        except SystemExit as stop:
+            if stop.code is None or isinstance(stop.code, int):
+                return stop.code or 0
+            print(stop.code, file=sys.stderr)
+            return 1
+        finally:
+            sys.argv = saved
+        statuses = failed.read_text().split()
+    return int(statuses[0]) if statuses else 0
 
 
 def in_multirun() -> bool:
@@ -71,7 +84,6 @@ def run_job(
     as `Terminated` while the job runs) print `<name>: <reason>; <interrupted>` and end the process with
     130 / 143, a multirun included.
     """
-    global _failed_status
     try:
         with sigterm_as_interrupt():
             written = work()
@@ -79,7 +91,9 @@ def run_job(
         print(f"{name}: {' '.join(str(error).split())}", file=sys.stderr)
         if not in_multirun():
             raise SystemExit(bad_status) from None
-        _failed_status = bad_status
+        if os.environ.get(FAILED_JOBS):  # run_app's file (see FAILED_JOBS)
+            with open(os.environ[FAILED_JOBS], "a") as failed:
+                failed.write(f"{bad_status}\n")
         return
     except KeyboardInterrupt as error:
         print(f"{name}: {error or 'interrupted'}; {interrupted}", file=sys.stderr)

@@ -300,6 +300,19 @@ def test_a_failing_multirun_job_is_one_line_and_the_others_run(tmp_path, capsys)
     assert len(list((tmp_path / "log").glob("generated/multiruns/*/*/*/a_sample0.npy"))) == 1
 
 
+def test_a_failing_job_gives_the_status_when_the_jobs_run_in_other_processes(tmp_path):
+    """hydra/launcher=joblib runs each job in a worker process: its status still reaches the exit status."""
+    pytest.importorskip("hydra_plugins.hydra_joblib_launcher")
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    good, missing = tone_wav(tmp_path / "a.wav"), tmp_path / "missing.wav"
+    common = ["-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "samples=1", "video=false"]
+    common += [f"ckpt={SHIPPED_CHECKPOINT}"]
+    assert main([*common, f"audio={missing},{good}", f"paths.log_dir={tmp_path / 'bad'}"]) == 2
+    assert len(list((tmp_path / "bad").glob("generated/multiruns/*/*/*/a_sample0.npy"))) == 1
+    assert main([*common, f"audio={good}", "seed=0,1", f"paths.log_dir={tmp_path / 'good'}"]) == 0
+
+
 def test_audio_may_be_a_folder_of_wavs(tmp_path, capsys):
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
 
