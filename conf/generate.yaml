@@ -24,7 +24,7 @@ audio: ???
 noise:
   F: null            # chunk length in frames of variating noise (Algorithm 2); null: the checkpoint's
   p_repeat: null     # probability that a chunk repeats the previous chunk's vector; null: the checkpoint's
-seed: 0              # sample k uses generation seed seed + k
+seed: 0              # sample k uses generation seed seed + k, a draw of its own per speech file (noise_seed)
 samples: 3           # samples per speech file
 # Folder of the samples. null: ${paths.log_dir}/generated/<wav name>, in a multirun the job's own folder.
 out: null

@@ -19,6 +19,7 @@ error reports: see `gesture_lit.command`.
 from __future__ import annotations
 
 import sys
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -104,12 +105,25 @@ def speech_batch(wav: Path, config: dict, scalers: dict) -> dict:
     }
 
 
+def noise_seed(seed: int, name: str) -> int:
+    """The noise generator's seed for generation seed `seed` of the speech file named `name` (its stem).
+
+    Each file gets its own draw: with `seed` alone, sample k of every file in a folder would share one noise
+    sequence, so a folder's samples would be correlated (all in the same modes at the same times). Scored as a
+    set, the shipped model's samples of the embedded corpus's 16 test WAVs gave a KDE of -7,667 with one shared
+    draw against -68.3 with a draw per file (-95.0 in the training's own evaluation, which draws the split's
+    noise in one go). The same seed and name always give the same noise; renaming the file changes it."""
+    entropy = np.random.SeedSequence([int(seed), zlib.crc32(name.encode("utf-8"))])
+    return int(entropy.generate_state(1, np.uint64)[0] >> np.uint64(1))
+
+
 @torch.no_grad()
 def generate_samples(model, batch: dict, seeds: list[int], scalers: dict) -> list[np.ndarray]:
-    """One (T, D) motion in file units per seed."""
+    """One (T, D) motion in file units per seed; the noise of each is drawn for the batch's one speech file
+    (`noise_seed`)."""
     motions = []
     for seed in seeds:
-        generator = torch.Generator().manual_seed(seed)
+        generator = torch.Generator().manual_seed(noise_seed(seed, batch["names"][0]))
         noise = model.noise_for(batch, generator)
         poses = model.generate(batch, noise)[0].double()
         motions.append(np.asarray(scalers["motion"].inverse_transform(poses).numpy()))

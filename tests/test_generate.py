@@ -331,3 +331,22 @@ def test_audio_may_be_a_folder_of_wavs(tmp_path, capsys):
     for audio, message in ((empty, "the folder holds no .wav file"), (tmp_path / "nowhere", "no such file")):
         assert main([*common, f"audio={audio}"]) == 2
         assert f"audio={audio}: {message}" in one_line_error(capsys)
+
+
+def test_each_speech_file_gets_a_noise_draw_of_its_own(tmp_path, capsys):
+    """Sample k of two files with the same speech differs (a folder's samples are not correlated), and the
+    same file and seed give the same sample again."""
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    folder = tmp_path / "speech"
+    folder.mkdir()
+    tone_wav(folder / "a.wav")
+    tone_wav(folder / "b.wav")  # the same speech under another name
+    common = [f"ckpt={SHIPPED_CHECKPOINT}", "samples=1", "video=false", f"paths.log_dir={tmp_path / 'log'}"]
+    assert main([*common, f"audio={folder}"]) == 0
+    generated = tmp_path / "log" / "generated"
+    a, b = (np.load(generated / s / f"{s}_sample0.npy") for s in ("a", "b"))
+    assert a.shape == b.shape and np.abs(a - b).max() > 1.0  # cm
+    assert main([*common, f"audio={folder / 'a.wav'}", f"out={tmp_path / 'again'}"]) == 0
+    np.testing.assert_array_equal(np.load(tmp_path / "again" / "a_sample0.npy"), a)
+    capsys.readouterr()
