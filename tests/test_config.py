@@ -12,7 +12,7 @@ def test_paper_preset_turns_every_deviation_off(tmp_path):
     assert cfg.model.discriminator_standardize is False
     assert cfg.model.lr_generator == cfg.model.lr_discriminator == 1e-4
     assert cfg.gan.unroll_steps == 10 and cfg.gan.gradient_clip is None
-    assert cfg.data.chunk_frames is None and cfg.data.motion_scaling == "per_dimension"
+    assert cfg.data.train_crop_frames is None and cfg.data.motion_scaling == "per_dimension"
     assert cfg.eval.checkpoint == "last"
     assert cfg.baseline.lr_autoencoder == 1e-4  # Kucherenko et al.'s
 
@@ -48,9 +48,7 @@ def test_ablation_runs_name_their_table_rows(tmp_path):
     from gesture_lit.training import table_row
 
     def row(**hparams):
-        defaults = dict(
-            unroll_steps=5, unroll_style="paper", eval_noise="repeat", train_noise="repeat", chunk_frames=40
-        )
+        defaults = dict(unroll_steps=5, unroll_style="paper", eval_noise="repeat", train_noise="repeat", F=40)
         return table_row(
             None, SimpleNamespace(is_generative=True, hparams=SimpleNamespace(**(defaults | hparams)))
         )
