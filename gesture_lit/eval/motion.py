@@ -8,7 +8,11 @@ corpus), y up, at `fps` frames per second; `joint_names` lists the J joints in c
   sequence, binned on edges picked from the REAL data (`speed_bins`) so that real and generated histograms
   share one grid; compared by the Hellinger distance (0 identical, 1 disjoint).
 - Dynamics: mean speed, acceleration and jerk magnitudes from finite differences.
-- Diversity: how different K samples for the same utterance are (0 for a deterministic model).
+- Diversity: how different K samples for the same utterance are (0 for a deterministic model); the field's
+  L1 diversity (`l1_diversity`, how far a sequence's poses stray from their own mean, e.g. EMAGE's L1div) and
+  its counterpart across samples (`l1_sample_diversity`, 0 for a deterministic model).
+- CCA: the first canonical correlation between generated and real positions (`first_canonical_correlation`),
+  as the GENEA challenge reports it.
 - Mode coverage: the gesture mode of each phrase by the synthetic corpus's rule
   (`gesture_lit.data.corpus_truth.classify_phrase_modes`) against the generator's true mode distribution,
   compared by total variation distance.
@@ -216,6 +220,47 @@ def diversity(samples: list[np.ndarray], joint_names: Sequence[str] = UPPER_BODY
         raise ValueError(f"samples of one utterance must have equal shapes, got {sorted(shapes)}")
     distances = [np.linalg.norm(a - b, axis=1).mean() for a, b in combinations(samples, 2)]
     return float(np.mean(distances))
+
+
+def l1_diversity(sequences: list[np.ndarray], joint_names: Sequence[str] = UPPER_BODY_JOINTS) -> float:
+    """L1 diversity: per sequence, the mean over frames of sum_d |x_t,d - mean_t(x)_d| (the sum over the 3 J
+    position values of the distance to the sequence's own mean pose), then the mean over sequences. File
+    units (cm on the embedded corpus); 0 for a motion that holds one pose."""
+    sequences = _check_sequences(sequences, "sequences", len(joint_names), min_frames=1)
+    return float(np.mean([np.abs(x - x.mean(axis=0)).sum(axis=1).mean() for x in sequences]))
+
+
+def l1_sample_diversity(samples: list[np.ndarray], joint_names: Sequence[str] = UPPER_BODY_JOINTS) -> float:
+    """The same across K >= 2 samples for ONE utterance (equal (T, 3 J) shapes): the mean over samples and
+    frames of sum_d |x_k,t,d - mean_k(x)_t,d|. File units; 0 for a deterministic model."""
+    samples = _check_sequences(samples, "samples", len(joint_names), min_frames=1)
+    if len(samples) < 2 or len({x.shape for x in samples}) > 1:
+        raise ValueError(f"l1_sample_diversity needs 2 or more samples of one shape, got {len(samples)}")
+    stack = np.stack(samples)
+    return float(np.abs(stack - stack.mean(axis=0)).sum(axis=2).mean())
+
+
+def first_canonical_correlation(generated: np.ndarray, real: np.ndarray, tolerance: float = 1e-8) -> float:
+    """The largest correlation between a linear combination of the generated and one of the real values,
+    over aligned (N, D) frames (frame i of both is the same instant of the same utterance).
+
+    Computed exactly by SVD (no iteration): centre each set, keep the orthonormal basis of its column space
+    (left singular vectors whose singular value exceeds `tolerance` x the largest, so constant or collinear
+    dimensions drop out), and return the largest singular value of the product of the two bases, in [0, 1].
+    0 where either set is constant.
+    """
+    generated, real = np.asarray(generated, np.float64), np.asarray(real, np.float64)
+    if generated.ndim != 2 or generated.shape[0] != real.shape[0] or real.ndim != 2:
+        raise ValueError(f"CCA needs aligned (N, D) frames, got shapes {generated.shape} and {real.shape}")
+
+    def basis(x):
+        u, s, _ = np.linalg.svd(x - x.mean(axis=0), full_matrices=False)
+        return u[:, s > tolerance * s.max()] if s.size and s.max() > 0 else u[:, :0]
+
+    a, b = basis(generated), basis(real)
+    if a.shape[1] == 0 or b.shape[1] == 0:
+        return 0.0
+    return float(min(np.linalg.svd(a.T @ b, compute_uv=False)[0], 1.0))
 
 
 # ----------------------------------------------------------------------------------------------------------
