@@ -1,0 +1,171 @@
+"""The field's standard gesture metrics, together: FGD (feature space and raw windows), beat consistency, L1
+diversity and CCA, for one scored set of motions.
+
+`GestureMetrics` is built from the config (`conf/train.yaml` eval.gesture_metrics, `conf/score.yaml`
+metrics) with plain arguments; `prepare` trains (or loads from its cache) the FGD extractor on a corpus's
+training motion once, then `score` scores any number of sets against the real motions of a split, and
+`score_real` the real motions themselves (Table 1's Ground Truth row). `gesture_lit.eval.evaluate` calls them
+for every model and reference row, `gesture_lit.eval.score` for any folder of motion, and dev-set validation
+(`gesture_lit.models.base`) for TensorBoard.
+
+Keys of a score (all floats unless said; "higher"/"lower" is what is better):
+    fgd               FGD in the extractor's feature space (lower), mean over generation seeds
+    fgd_raw           FGD on z-normalised raw position windows (lower)
+    bc                beat consistency against the speech onsets detected from the audio (higher)
+    bc_accents        the same against the embedded corpus's accents (its truth; absent on a real corpus)
+    l1_diversity      L1 diversity within a sequence, file units (compare with the real motion's)
+    l1_sample_diversity  across the generation seeds' samples of one utterance (0 deterministic; 2+ seeds)
+    cca               first canonical correlation between generated and real positions (higher)
+    fgd_extractor     the extractor's key (a string) and the fgd settings, so every score says what it used
+See `gesture_lit.eval.fgd`, `gesture_lit.eval.beats` and `gesture_lit.eval.motion` for the definitions.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from gesture_lit.eval.beats import beat_consistency, speech_onsets
+from gesture_lit.eval.fgd import FgdExtractor, FgdSettings, raw_fgd, raw_normaliser
+from gesture_lit.eval.motion import first_canonical_correlation, l1_diversity, l1_sample_diversity
+from gesture_lit.skeleton import UPPER_BODY_JOINTS
+
+log = logging.getLogger(__name__)
+
+
+class GestureMetrics:
+    """FGD, BC, L1 diversity and CCA with their settings (see the module docstring).
+
+    Args:
+        cache_dir: where trained FGD extractors are kept (None: train every time, keep nothing).
+        fgd: the extractor's settings, `gesture_lit.eval.fgd.FgdSettings` fields (window, stride, ...).
+        sigma_s, prominence, onset_height, onset_gap_s: beat consistency's kernel width (s), motion-beat
+            prominence, speech-onset height (fraction of the largest flux) and gap (s); `gesture_lit.eval.beats`.
+        enabled: false skips everything (the scores are then absent).
+    """
+
+    def __init__(
+        self,
+        cache_dir: str | Path | None = None,
+        fgd: dict | None = None,
+        sigma_s: float = 0.3,
+        prominence: float = 0.1,
+        onset_height: float = 0.3,
+        onset_gap_s: float = 0.1,
+        enabled: bool = True,
+    ):
+        self.cache_dir = None if cache_dir is None else Path(cache_dir)
+        self.fgd_settings = FgdSettings(**(fgd or {}))
+        self.sigma_s = float(sigma_s)
+        self.prominence = float(prominence)
+        self.onset_height = float(onset_height)
+        self.onset_gap_s = float(onset_gap_s)
+        self.enabled = bool(enabled)
+        self.extractor: FgdExtractor | None = None
+        self.normaliser: tuple[np.ndarray, np.ndarray] | None = None
+        self.fps = 20.0
+        self.joint_names = list(UPPER_BODY_JOINTS)
+        self.prepare_seconds = 0.0
+
+    # -- the reference corpus --------------------------------------------------------------------------------
+    def prepare(
+        self, training: Sequence[np.ndarray], fps: float, joint_names: Sequence[str] = UPPER_BODY_JOINTS
+    ) -> GestureMetrics:
+        """Train (or load from the cache) the FGD extractor and the raw-window normaliser on the reference
+        corpus's (T_i, 3 J) training motions (file units, at `fps`). Returns self."""
+        if not self.enabled:
+            return self
+        started = time.perf_counter()
+        self.fps, self.joint_names = float(fps), list(joint_names)
+        self.extractor = FgdExtractor.fit_cached(
+            training, self.cache_dir, self.fgd_settings, self.joint_names
+        )
+        self.normaliser = raw_normaliser(training)
+        self.prepare_seconds = round(time.perf_counter() - started, 2)
+        return self
+
+    def use_extractor(self, extractor: FgdExtractor, normaliser: tuple[np.ndarray, np.ndarray]) -> None:
+        """Score with an extractor loaded from a file (`FgdExtractor.load`) and a raw-window normaliser."""
+        self.extractor, self.normaliser = extractor, normaliser
+        self.joint_names = list(extractor.joint_names)
+        self.fgd_settings = extractor.settings
+
+    @property
+    def ready(self) -> bool:
+        return self.enabled and self.extractor is not None
+
+    def onsets(self, energy: np.ndarray) -> np.ndarray:
+        """Speech onsets (s) of an utterance's (T,) energy contour (the speech features' column 0)."""
+        return speech_onsets(energy, self.fps, self.onset_height, self.onset_gap_s)
+
+    def extractor_facts(self) -> dict:
+        return {"key": self.extractor.key, **asdict(self.extractor.settings), **self.extractor.facts}
+
+    # -- scores ----------------------------------------------------------------------------------------------
+    def _one_set(self, motions, real, onsets, accents) -> dict:
+        window, stride = self.fgd_settings.window, self.fgd_settings.stride
+        result = {
+            "fgd": self.extractor.fgd(motions, real),
+            "fgd_raw": raw_fgd(motions, real, self.normaliser, window, stride),
+            "l1_diversity": l1_diversity(motions, self.joint_names),
+            "cca": first_canonical_correlation(np.concatenate(motions), np.concatenate(real)),
+        }
+        if onsets is not None:
+            result["bc"] = beat_consistency(motions, onsets, self.fps, self.sigma_s, self.prominence)
+        if accents is not None:
+            result["bc_accents"] = beat_consistency(motions, accents, self.fps, self.sigma_s, self.prominence)
+        return result
+
+    def score(
+        self,
+        samples: dict[int, list[np.ndarray]],
+        real: list[np.ndarray],
+        energies: Sequence[np.ndarray] | None = None,
+        accents: Sequence[np.ndarray] | None = None,
+    ) -> dict:
+        """The metrics of generated motions against the split's real ones (module docstring), means over the
+        generation seeds, with "per_seed" values.
+
+        samples: generation seed -> one (T_i, 3 J) motion per utterance, aligned with `real` (file units).
+        energies: each utterance's (T_i,) speech energy contour (for BC); accents: each utterance's accent
+            times in s (the embedded corpus's truth) or None.
+        """
+        if not self.ready:
+            return {}
+        onsets = None if energies is None else [self.onsets(e) for e in energies]
+        accents = None if accents is None else [np.asarray(a, np.float64) for a in accents]
+        per_seed = {seed: self._one_set(motions, real, onsets, accents) for seed, motions in samples.items()}
+        first = next(iter(per_seed.values()))
+        result = {key: float(np.nanmean([s[key] for s in per_seed.values()])) for key in first}
+        result["per_seed"] = {key: [float(s[key]) for s in per_seed.values()] for key in first}
+        if len(samples) > 1:
+            seeds = list(samples)
+            result["l1_sample_diversity"] = float(
+                np.mean(
+                    [
+                        l1_sample_diversity([samples[s][i] for s in seeds], self.joint_names)
+                        for i in range(len(real))
+                    ]
+                )
+            )
+        result["fgd_extractor"] = self.extractor.key
+        return result
+
+    def score_real(
+        self,
+        real: list[np.ndarray],
+        energies: Sequence[np.ndarray] | None = None,
+        accents: Sequence[np.ndarray] | None = None,
+    ) -> dict:
+        """The real motions scored as a set of their own (Table 1's Ground Truth row): FGD 0 and CCA 1 by
+        construction, their BC and L1 diversity (the values a model should match)."""
+        if not self.ready:
+            return {}
+        result = self.score({0: real}, real, energies, accents)
+        result.pop("per_seed")
+        return result
