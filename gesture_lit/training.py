@@ -27,6 +27,7 @@ from gesture_lit.checkpoint import read_checkpoint
 from gesture_lit.eval.evaluate import (
     evaluate_model,
     ground_truth_kde,
+    prepare_gesture_metrics,
     reference_bandwidth,
     reference_scores,
     speed_histogram_figures,
@@ -180,8 +181,9 @@ def resume_checkpoint(cfg: DictConfig) -> str | None:
     return str(path)
 
 
-def fit(cfg: DictConfig, datamodule, output_dir: Path):
-    """Train the configured model; returns (model, trainer, facts about the training).
+def fit(cfg: DictConfig, datamodule, output_dir: Path, gesture_metrics=None):
+    """Train the configured model; returns (model, trainer, facts about the training). A prepared
+    `gesture_metrics` (`gesture_lit.eval.standard.GestureMetrics`) is also logged at each dev validation.
 
     On divergence (a non-finite loss) `divergence.on_nan=stop` ends the run failed; `rollback` restarts from
     the last good checkpoint with the learning rates times `divergence.lr_factor`, at most
@@ -196,6 +198,7 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path):
     while True:
         model = build_model(cfg, datamodule)
         model.lr_scale = lr_factor ** len(rollbacks)
+        model.gesture_metrics = gesture_metrics
         datamodule.batches_per_iteration = getattr(model, "batches_per_iteration", 1)
         trainer = build_trainer(cfg, model, output_dir)
         try:
@@ -308,7 +311,14 @@ def train(cfg: DictConfig) -> dict:
 
     datamodule = build_datamodule(cfg)
     log.info("data: %s", datamodule.summary())
-    model, trainer, facts = fit_or_reuse(cfg, output_dir, lambda: fit(cfg, datamodule, output_dir))
+    # The field's standard metrics (FGD, beat consistency, L1 diversity, CCA): the FGD extractor is trained
+    # once per corpus and settings, then read from its cache (conf/train.yaml eval.gesture_metrics).
+    gesture_metrics = prepare_gesture_metrics(
+        instantiate(cfg.eval.gesture_metrics) if cfg.eval.get("gesture_metrics") else None, datamodule
+    )
+    model, trainer, facts = fit_or_reuse(
+        cfg, output_dir, lambda: fit(cfg, datamodule, output_dir, gesture_metrics)
+    )
     if trainer is not None and not trainer.is_global_zero:  # data-parallel: one process evaluates and writes
         return {}
 
@@ -321,13 +331,15 @@ def train(cfg: DictConfig) -> dict:
         "model": cfg.model._target_.rsplit(".", 1)[-1],
         "seed": int(cfg.seed),
         **facts,
-        "test": evaluate_model(model, datamodule, "test", seeds, bandwidth),
-        "ground_truth": ground_truth_kde(datamodule, "test", bandwidth),
-        "references": reference_scores(datamodule, "test", seeds, bandwidth)
+        "test": evaluate_model(model, datamodule, "test", seeds, bandwidth, gesture_metrics),
+        "ground_truth": ground_truth_kde(datamodule, "test", bandwidth, gesture_metrics),
+        "references": reference_scores(datamodule, "test", seeds, bandwidth, gesture_metrics)
         if cfg.eval.get("references")
         else {},
         "checkpoints": sorted(str(p) for p in (output_dir / "checkpoints").glob("*.ckpt")),
     }
+    if gesture_metrics is not None and gesture_metrics.ready:
+        metrics["fgd_extractor"] = gesture_metrics.extractor_facts()
     samples, real = metrics["test"].pop("_samples"), metrics["test"].pop("_real")
     first_seed_samples = samples[next(iter(samples))]
     figures = speed_histogram_figures(first_seed_samples, real, datamodule, metrics["row"])
@@ -351,7 +363,7 @@ def train(cfg: DictConfig) -> dict:
 def final_metrics(metrics: dict) -> dict:
     """The run's headline numbers for TensorBoard's HParams tab (tag -> float): test KDE (mean, standard
     error), the ground truth's, noise and real spread (scaled units), bone-length error (cm), the speed
-    histograms' Hellinger distance and the mode coverage gap; the ones a run lacks are left out."""
+    histograms' Hellinger distance, the mode coverage gap, FGD and beat consistency; the ones a run lacks are left out."""
     test, motion = metrics["test"], metrics["test"].get("motion", {})
     values = {
         "hparam/test_kde": test.get("kde_mean"),
@@ -362,6 +374,8 @@ def final_metrics(metrics: dict) -> dict:
         "hparam/bone_length_error": (test.get("bone_length_error") or {}).get("mean"),
         "hparam/hellinger_all": (motion.get("hellinger") or {}).get("all"),
         "hparam/mode_tv": motion.get("mode_tv"),
+        "hparam/fgd": (test.get("gesture_metrics") or {}).get("fgd"),
+        "hparam/bc": (test.get("gesture_metrics") or {}).get("bc"),
     }
     return {k: float(v) for k, v in values.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
 

@@ -4,7 +4,9 @@
 scored by the paper's KDE log-likelihood protocol (`gesture_lit.eval.kde`), the spread between samples drawn
 with different noise (0 for a deterministic model), the squared error to the real poses, the bone-length
 error against the training data's links (`gesture_lit.skeleton`) and the motion measures (speed histograms,
-dynamics, diversity; on the embedded corpus mode coverage and speech timing). `evaluate_model` generates with
+dynamics, diversity; on the embedded corpus mode coverage and speech timing) and, given a prepared
+`gesture_lit.eval.standard.GestureMetrics`, the field's standard metrics (FGD, beat consistency, L1 diversity,
+CCA; "gesture_metrics"). `evaluate_model` generates with
 a model and scores; `reference_scores` scores what brackets a model (the corpus's true sampler, and real
 motion assigned to the wrong speech). A new metric goes into `score_samples` (or `motion_measures`) and is
 then reported for every model and reference. `sample_distances` (squared error, noise and real spread) is
@@ -19,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-from gesture_lit.data.corpus_truth import classify_phrase_modes, phrase_intervals
+from gesture_lit.data.corpus_truth import accent_times, classify_phrase_modes, phrase_intervals
 from gesture_lit.data.synthetic import sample_motion
 from gesture_lit.eval.kde import average_scores, kde_log_density, kde_log_likelihood, select_bandwidth
 from gesture_lit.eval.motion import (
@@ -71,6 +73,27 @@ def corpus_plans(utterances) -> list[dict] | None:
     if not all(p.is_file() for p in paths):
         return None
     return [json.loads(p.read_text()) for p in paths]
+
+
+def prepare_gesture_metrics(gesture_metrics, datamodule):
+    """`gesture_metrics` (a `GestureMetrics`, or None) prepared on the datamodule's training motion: its FGD
+    extractor trained once per corpus and settings (cached). Returns it."""
+    if gesture_metrics is not None and gesture_metrics.enabled and not gesture_metrics.ready:
+        train = [item["motion"].astype(np.float64) for item in datamodule.features["train"]]
+        gesture_metrics.prepare(train, datamodule.settings.fps, list(datamodule.settings.joints))
+    return gesture_metrics
+
+
+def split_speech(datamodule, split: str) -> tuple[list[np.ndarray], list[np.ndarray] | None]:
+    """Each utterance's (T_i,) speech energy contour (the prosody's column 0, cut to the motion's length) and,
+    on the embedded corpus, its accent times (s; None for a real corpus): the speech side of beat
+    consistency."""
+    energies = [
+        item["speech"][: len(item["motion"]), 0].astype(np.float64) for item in datamodule.features[split]
+    ]
+    plans = corpus_plans(datamodule.splits[split])
+    accents = None if plans is None else [np.array(accent_times(plan)) for plan in plans]
+    return energies, accents
 
 
 def motion_measures(
@@ -162,6 +185,7 @@ def score_samples(
     datamodule,
     split: str,
     fixed_bandwidth: float | None = None,
+    gesture_metrics=None,
 ) -> dict:
     """Score motions against the split's real ones (see the module docstring).
 
@@ -205,6 +229,8 @@ def score_samples(
             "per_seed": per_seed,
         }
     result["motion"] = motion_measures(samples, real, datamodule, split)
+    if gesture_metrics is not None and gesture_metrics.ready:
+        result["gesture_metrics"] = gesture_metrics.score(samples, real, *split_speech(datamodule, split))
     return result
 
 
@@ -214,8 +240,10 @@ def evaluate_model(
     split: str = "test",
     seeds: Sequence[int] = (0, 1, 2, 3, 4),
     fixed_bandwidth: float | None = None,
+    gesture_metrics=None,
 ) -> dict:
-    """`score_samples` of the model's motions for each generation seed (and at `fixed_bandwidth`).
+    """`score_samples` of the model's motions for each generation seed (and at `fixed_bandwidth`, and with
+    `gesture_metrics`).
 
     Returns its dict and, under the keys "_samples" and "_real", the generated motions of each seed and the
     real ones (removed before writing).
@@ -226,7 +254,7 @@ def evaluate_model(
     unscale = datamodule.unscale_motion
     real = real_split(loader, unscale)
     samples = {seed: generate_split(model, loader, seed, unscale) for seed in seeds}
-    result = score_samples(samples, real, datamodule, split, fixed_bandwidth)
+    result = score_samples(samples, real, datamodule, split, fixed_bandwidth, gesture_metrics)
     result["_samples"] = samples
     result["_real"] = real
     return result
@@ -276,6 +304,7 @@ def reference_scores(
     split: str = "test",
     seeds: Sequence[int] = (0, 1, 2, 3, 4),
     fixed_bandwidth: float | None = None,
+    gesture_metrics=None,
 ) -> dict:
     """`score_samples` of the references that bracket a model: "true_sampler" (the corpus's own generator,
     the achievable ceiling; embedded corpus only) and "mismatched_real_motion" (real motion that ignores the
@@ -285,9 +314,13 @@ def reference_scores(
     references = {}
     true = {seed: true_sampler_motions(datamodule, split, seed, lengths) for seed in seeds}
     if all(m is not None for m in true.values()):
-        references["true_sampler"] = score_samples(true, real, datamodule, split, fixed_bandwidth)
+        references["true_sampler"] = score_samples(
+            true, real, datamodule, split, fixed_bandwidth, gesture_metrics
+        )
     mismatched = {seed: mismatched_motions(datamodule, seed, lengths) for seed in seeds}
-    references["mismatched_real_motion"] = score_samples(mismatched, real, datamodule, split, fixed_bandwidth)
+    references["mismatched_real_motion"] = score_samples(
+        mismatched, real, datamodule, split, fixed_bandwidth, gesture_metrics
+    )
     return references
 
 
@@ -304,9 +337,12 @@ def reference_bandwidth(datamodule, split: str = "test", seeds: Sequence[int] = 
     return float(np.median(chosen))
 
 
-def ground_truth_kde(datamodule, split: str = "test", fixed_bandwidth: float | None = None) -> dict:
+def ground_truth_kde(
+    datamodule, split: str = "test", fixed_bandwidth: float | None = None, gesture_metrics=None
+) -> dict:
     """The Ground Truth row: the KDE fit on the real frames themselves, scoring them (and at
-    `fixed_bandwidth`, as "kde_fixed_bandwidth": {"bandwidth", "mean"})."""
+    `fixed_bandwidth`, as "kde_fixed_bandwidth": {"bandwidth", "mean"}; with `gesture_metrics`, the real
+    motion's own standard metrics, `GestureMetrics.score_real`, as "gesture_metrics")."""
     real = real_split(_split_loader(datamodule, split), datamodule.unscale_motion)
     frames = np.concatenate(real)
     score = kde_log_likelihood(frames, frames, n_sequences=len(real))
@@ -318,4 +354,6 @@ def ground_truth_kde(datamodule, split: str = "test", fixed_bandwidth: float | N
     if fixed_bandwidth is not None:
         mean = float(kde_log_density(frames, frames, fixed_bandwidth).mean())
         result["kde_fixed_bandwidth"] = {"bandwidth": float(fixed_bandwidth), "mean": mean}
+    if gesture_metrics is not None and gesture_metrics.ready:
+        result["gesture_metrics"] = gesture_metrics.score_real(real, *split_speech(datamodule, split))
     return result

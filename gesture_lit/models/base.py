@@ -8,6 +8,9 @@ generates the dev split with fixed noise and logs, in original units (the data m
   (0 for a deterministic model), in file units per value;
 - `val/bone_error_mean`, `val/bone_error_p95`: per-link length error against the training data's links
   (`gesture_lit.skeleton.bone_length_error`), file units;
+- `val/fgd`, `val/fgd_raw`, `val/bc`: FGD (extractor features and raw windows) and beat consistency
+  (`gesture_lit.eval.standard`), where the training script gave the model a prepared `gesture_metrics`
+  (cheap: the extractor is trained once before training and cached);
 - a figure of one dev utterance's wrist heights, generated against real, every `figure_every` validations.
 
 Iterations: under manual optimization Lightning's `global_step` counts every optimizer step, so a model
@@ -53,6 +56,8 @@ class GestureModule(L.LightningModule):
         self.validation_seed = validation_seed
         self._val_outputs: list[dict] = []
         self._validations = 0
+        # A prepared `gesture_lit.eval.standard.GestureMetrics` (set by the training script), or None.
+        self.gesture_metrics = None
 
     @property
     def iteration(self) -> int:
@@ -113,11 +118,33 @@ class GestureModule(L.LightningModule):
             "val/real_spread": distances["real_spread"],
             **bones,
         }
+        metrics.update(self._standard_metrics(datamodule, unscale))
         self.log_dict(metrics, prog_bar=False)
         self.log("val_kde", metrics["val/kde"], prog_bar=True, logger=False)
         if self.figure_every and datamodule is not None and self._validations % self.figure_every == 0:
             self._log_figure(self._val_outputs[0], datamodule)
         self._validations += 1
+
+    def _standard_metrics(self, datamodule, unscale) -> dict[str, float]:
+        """val/fgd, val/fgd_raw, val/bc of the first generation against the real dev motions (per sequence,
+        in file units), or {} without a prepared `gesture_metrics` or the dev features."""
+        gesture_metrics = getattr(self, "gesture_metrics", None)
+        features = getattr(datamodule, "features", {}).get("dev")
+        if gesture_metrics is None or not gesture_metrics.ready or not features:
+            return {}
+        generated, real = [], []
+        for out in self._val_outputs:
+            for k, length in enumerate(out["lengths"].tolist()):
+                generated.append(unscale(out["generated"][k, :length].double()).numpy())
+                real.append(unscale(out["real"][k, :length].double()).numpy())
+        if len(real) != len(features):  # not the dev split in file order: nothing to pair the speech with
+            return {}
+        energies = [item["speech"][: len(item["motion"]), 0].astype("float64") for item in features]
+        try:
+            scores = gesture_metrics.score({0: generated}, real, energies)
+        except ValueError:  # e.g. dev utterances shorter than one FGD window
+            return {}
+        return {f"val/{key}": float(scores[key]) for key in ("fgd", "fgd_raw", "bc") if key in scores}
 
     def _log_figure(self, out: dict, datamodule) -> None:
         experiment = getattr(self.logger, "experiment", None)
