@@ -75,6 +75,13 @@ MOTION_COLUMNS = {
     "phrase_agreement": ("motion", "speech_timing", "phrase_agreement"),
     "beat_error_s": ("motion", "speech_timing", "beat_error_s"),
     "kde_fixed": ("kde_fixed_bandwidth", "mean"),
+    # The field's standard metrics (gesture_lit/eval/standard.py), every row the Ground Truth's included.
+    "fgd": ("gesture_metrics", "fgd"),
+    "fgd_raw": ("gesture_metrics", "fgd_raw"),
+    "bc": ("gesture_metrics", "bc"),
+    "bc_accents": ("gesture_metrics", "bc_accents"),
+    "l1_diversity": ("gesture_metrics", "l1_diversity"),
+    "cca": ("gesture_metrics", "cca"),
 }
 BASE_COLUMNS = ["row", "kde_mean", "kde_se", "paper", "n_jobs", "noise_spread"]
 
@@ -95,6 +102,12 @@ MARKDOWN_HEADERS = {
     "phrase_agreement": "phrase agreement",
     "beat_error_s": "beat error (s)",
     "kde_fixed": "log-likelihood (fixed bandwidth)",
+    "fgd": "FGD",
+    "fgd_raw": "FGD (raw)",
+    "bc": "BC",
+    "bc_accents": "BC (accents)",
+    "l1_diversity": "L1 diversity",
+    "cca": "CCA",
     "status": "status",
 }
 
@@ -337,6 +350,7 @@ def _ground_truth_row(jobs: list[JobResult], columns: list[str]) -> dict:
     row["kde_se"] = float(truths[0]["kde_se"]) if _is_number(truths[0].get("kde_se")) else None
     if "kde_fixed" in columns:
         row["kde_fixed"] = _nested(truths[0], ("kde_fixed_bandwidth", "mean"))
+    row.update({c: v for c, v in motion_measures(truths[0]).items() if c in columns and c != "kde_fixed"})
     means = [float(t["kde_mean"]) for t in truths]
     spread = max(means) - min(means)
     row["status"] = "ok"
@@ -617,7 +631,15 @@ def format_markdown(rows: list[dict], jobs: list[JobResult] | None = None) -> st
         "Mismatched real motion: real training motion assigned to the test speech at random (motion that "
         "ignores the speech). bone error: |link length - the training data's| (file units; cm here), mean and "
         "95th percentile. phrase agreement (higher is better) and beat error (s, lower is better): speech "
-        "timing from the corpus's truth (gesture_lit/eval/timing.py).",
+        "timing from the corpus's truth (gesture_lit/eval/timing.py). FGD (lower is better): Fréchet "
+        "distance of 34-frame windows in the features of an autoencoder trained on the corpus's training "
+        "motion (its key in metrics.json fgd_extractor); FGD (raw): the same on z-normalised position "
+        "windows; BC (higher is better): beat consistency, motion beats against speech onsets detected "
+        "from the audio's intensity (sigma 0.3 s), BC (accents) against the corpus's accents; L1 diversity: "
+        "per sequence, mean over frames of the L1 distance to its mean pose (cm; compare with Ground "
+        "Truth's); CCA: first canonical correlation between generated and real positions "
+        "(gesture_lit/eval/standard.py). Ground Truth: the real test motion scored against itself (FGD 0 "
+        "and CCA 1 by construction).",
     ]
     if jobs:
         facts = split_facts(jobs)
