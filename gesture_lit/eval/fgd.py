@@ -260,8 +260,19 @@ class FgdExtractor:
     cache key; recorded beside every score); `train_seconds` and `final_loss` say how its training went.
     """
 
-    def __init__(self, model: WindowAutoencoder, settings: FgdSettings, joint_names, key: str, facts: dict):
+    def __init__(
+        self,
+        model: WindowAutoencoder,
+        settings: FgdSettings,
+        joint_names,
+        key: str,
+        facts: dict,
+        normaliser: tuple[np.ndarray, np.ndarray],
+    ):
         self.model = model.eval()
+        # (mean, std) of the training frames: the raw-window FGD's normaliser, kept with the extractor so
+        # that one file says everything about the reference corpus a score used.
+        self.normaliser = tuple(np.asarray(a, dtype=np.float64) for a in normaliser)
         self.settings = settings
         self.joint_names = list(joint_names)
         self.key = key
@@ -322,7 +333,7 @@ class FgdExtractor:
             "final_loss": final,
             "n_windows": int(len(training)),
         }
-        return cls(model, settings, joint_names, key, facts)
+        return cls(model, settings, joint_names, key, facts, raw_normaliser(sequences))
 
     @classmethod
     def fit_cached(
@@ -359,6 +370,8 @@ class FgdExtractor:
             "n_values": int(self.model.encoder[0][0].in_channels),
             "key": self.key,
             "facts": self.facts,
+            "raw_mean": torch.from_numpy(self.normaliser[0]),
+            "raw_std": torch.from_numpy(self.normaliser[1]),
             "version": EXTRACTOR_VERSION,
         }
         with atomic_open(path, "wb") as handle:
@@ -376,7 +389,8 @@ class FgdExtractor:
         settings = FgdSettings(**entry["settings"])
         model = WindowAutoencoder(entry["n_values"], settings.window, settings.feature_dim, settings.channels)
         model.load_state_dict(entry["state_dict"])
-        return cls(model, settings, entry["joint_names"], str(entry["key"]), dict(entry["facts"]))
+        normaliser = (entry["raw_mean"].numpy(), entry["raw_std"].numpy())
+        return cls(model, settings, entry["joint_names"], str(entry["key"]), dict(entry["facts"]), normaliser)
 
     # -- scoring -------------------------------------------------------------------------------------------
     @torch.no_grad()

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from gesture_lit.eval.beats import beat_consistency, speech_onsets
-from gesture_lit.eval.fgd import FgdExtractor, FgdSettings, raw_fgd, raw_normaliser
+from gesture_lit.eval.fgd import FgdExtractor, FgdSettings, raw_fgd
 from gesture_lit.eval.motion import first_canonical_correlation, l1_diversity, l1_sample_diversity
 from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
@@ -85,15 +85,16 @@ class GestureMetrics:
         self.extractor = FgdExtractor.fit_cached(
             training, self.cache_dir, self.fgd_settings, self.joint_names
         )
-        self.normaliser = raw_normaliser(training)
+        self.normaliser = self.extractor.normaliser
         self.prepare_seconds = round(time.perf_counter() - started, 2)
         return self
 
-    def use_extractor(self, extractor: FgdExtractor, normaliser: tuple[np.ndarray, np.ndarray]) -> None:
-        """Score with an extractor loaded from a file (`FgdExtractor.load`) and a raw-window normaliser."""
-        self.extractor, self.normaliser = extractor, normaliser
+    def use_extractor(self, extractor: FgdExtractor, fps: float) -> GestureMetrics:
+        """Score with an extractor loaded from a file (`FgdExtractor.load`), at `fps`. Returns self."""
+        self.extractor, self.normaliser, self.fps = extractor, extractor.normaliser, float(fps)
         self.joint_names = list(extractor.joint_names)
         self.fgd_settings = extractor.settings
+        return self
 
     @property
     def ready(self) -> bool:
