@@ -267,3 +267,86 @@ def test_raw_normaliser_floors_constant_dimensions():
     frames[:, 0] = np.arange(10)
     mean, std = raw_normaliser([frames])
     assert std[1] == pytest.approx(0.01 * std[0])
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The scorer: bad input is one line naming the file
+
+
+def run_score(arguments, capsys) -> tuple[int, str]:
+    from gesture_lit.eval.score import main
+
+    status = main(arguments)
+    return status, capsys.readouterr().err
+
+
+@pytest.fixture
+def test_motions(tiny_corpus, tmp_path):
+    """The tiny corpus's real test motions written as generated .npy files named by the speech stems."""
+    from gesture_lit.data.prepare import FeatureSettings
+    from gesture_lit.eval.score import list_real, read_motion
+
+    settings = FeatureSettings(fps=FPS, joints=tuple(UPPER_BODY_JOINTS))
+    folder = tmp_path / "generated"
+    folder.mkdir()
+    for name, bvh, _ in list_real(tiny_corpus, "test"):
+        np.save(folder / f"{name}.npy", read_motion(bvh, settings))
+    return folder
+
+
+@pytest.mark.slow
+def test_the_scorer_names_the_file_of_bad_input(tiny_corpus, test_motions, capsys):
+    common = [f"real={tiny_corpus}", f"out={test_motions.parent / 'scores.json'}"]
+    files = sorted(test_motions.glob("*.npy"))
+
+    np.save(files[0], np.zeros((50, 30)))  # 10 joints: another joint set
+    status, error = run_score([f"generated={test_motions}", *common], capsys)
+    assert status == 2 and files[0].name in error and "joint set" in error
+
+    np.save(files[0], np.concatenate([np.load(files[1])] * 3))  # three times too many frames
+    status, error = run_score([f"generated={test_motions}", *common], capsys)
+    assert status == 2 and files[0].name in error
+
+    stranger = test_motions / "audio9999.npy"
+    np.save(stranger, np.load(files[1]))
+    status, error = run_score([f"generated={test_motions}", *common], capsys)
+    assert status == 2 and stranger.name in error and "no real utterance" in error
+
+    stranger.unlink()
+    files[0].unlink()  # a real utterance without generated motion
+    status, error = run_score([f"generated={test_motions}", *common], capsys)
+    assert status == 2 and files[0].stem in error and str(test_motions) in error
+    assert not (test_motions.parent / "scores.json").exists()
+
+
+def test_the_scorer_names_a_real_recording_that_does_not_fit(
+    tiny_corpus, test_motions, real_data_dir, capsys
+):
+    import shutil
+
+    first = sorted(test_motions.glob("*.npy"))[0]
+    other = first.with_suffix(".bvh")  # a CMU recording given as the generated motion of one utterance
+    shutil.copy(real_data_dir / "cmu_mocap" / "13_29.bvh", other)
+    first.unlink()
+    status, error = run_score([f"generated={test_motions}", f"real={tiny_corpus}"], capsys)
+    assert status == 2 and other.name in error, error
+
+
+@pytest.mark.slow
+def test_the_scorer_scores_real_motion_as_the_ground_truth(tiny_corpus, test_motions, tmp_path, capsys):
+    import json
+
+    out = tmp_path / "scores.json"
+    fgd = "{window: 34, stride: 10, feature_dim: 8, channels: [8, 16, 16], steps: 50, batch_size: 32, lr: 1.0e-3, seed: 0}"
+    status, error = run_score(
+        [f"generated={test_motions}", f"real={tiny_corpus}", f"reference={tiny_corpus}", f"out={out}",
+         f"metrics.cache_dir={tmp_path / 'fgd'}", f"metrics.fgd={fgd}"],
+        capsys,
+    )  # fmt: skip
+    assert status == 0, error
+    scores = json.loads(out.read_text())
+    assert scores["gesture_metrics"]["fgd"] == pytest.approx(0.0, abs=1e-6)
+    assert scores["gesture_metrics"]["cca"] == pytest.approx(1.0)
+    assert 0.0 < scores["gesture_metrics"]["bc"] <= 1.0
+    assert scores["fgd_extractor"]["key"] == scores["gesture_metrics"]["fgd_extractor"]
+    assert np.isfinite(scores["kde_mean"]) and scores["n_sequences"] == 8
