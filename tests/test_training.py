@@ -50,9 +50,16 @@ def test_each_model_config_trains_and_writes_metrics(model, tmp_path, shared_cac
     references = written["references"]
     assert set(references) == {"true_sampler", "mismatched_real_motion"}
     assert references["true_sampler"]["bone_length_error"]["mean"] < 0.5
+    standard = written["test"]["gesture_metrics"]
+    assert standard["fgd"] >= 0.0 and 0.0 <= standard["cca"] <= 1.0 + 1e-9
+    assert standard["fgd_extractor"] == written["fgd_extractor"]["key"]
+    assert written["ground_truth"]["gesture_metrics"]["fgd"] == pytest.approx(0.0, abs=1e-6)
+    assert "fgd" in references["true_sampler"]["gesture_metrics"]
+    assert {"fgd", "fgd_raw", "bc"} <= set(written["dev_last"])  # logged at validation (TensorBoard val/)
     if model == "baseline":
         assert written["test"]["noise_spread"] == 0.0
         assert motion["diversity"] == 0.0
+        assert standard["l1_sample_diversity"] == pytest.approx(0.0, abs=1e-9)
     else:
         assert written["test"]["noise_spread"] > 0.0
         assert 0.0 < written["train"]["d_real"] < 1.0

@@ -26,3 +26,8 @@ baseline:
   max_train_frames: 64
 eval:
   seeds: [0, 1]
+  gesture_metrics:
+    fgd:                  # a toy FGD extractor: a fraction of a second to train, not a yardstick
+      steps: 20
+      feature_dim: 8
+      channels: [8, 16, 16]
