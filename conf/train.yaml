@@ -16,6 +16,8 @@ defaults:
   - logger: tensorboard
   - callbacks: default
   - experiment: quick
+  # The standard metrics' settings (conf/metrics/standard.yaml), shared with python -m gesture_lit.eval.score.
+  - metrics@eval.gesture_metrics: standard
 
 task_name: train
 # Seed of everything (python, numpy, torch, dataloader workers). 0 is a seed like any other.
@@ -104,3 +106,6 @@ eval:
   # extra rows): the embedded corpus's true sampler (its own generator: the achievable ceiling) and real
   # training motion assigned to the test speech at random (what a KDE gain that ignores speech looks like).
   references: true
+  # The field's standard gesture metrics beside the KDE (FGD, beat consistency, L1 diversity, CCA) for the
+  # test split, every reference row and each dev validation (TensorBoard val/fgd, val/bc): the settings are
+  # conf/metrics/standard.yaml's (put here by the defaults list above); eval.gesture_metrics=null turns them off.
