@@ -54,7 +54,9 @@ gan:
   unroll_style: paper   # paper | official (what the released code computes) | same_batch (gesture_lit/models/gan.py)
   gradient_clip: null   # max grad norm of G and D; null: no clipping
   # Evaluate and generate with an exponential moving average of G's weights (this decay per G step); null
-  # (paper) uses G's last weights. A GAN's last iterate oscillates; the average is steadier.
+  # (paper) uses G's last weights. A GAN's last iterate oscillates; the average is steadier. The decay ramps
+  # up as min(ema_decay, (1 + n) / (10 + n)) after n G steps (gesture_lit/models/gan.py _update_ema), which
+  # reaches 0.99 only at n = 890 and 0.995 at n = 1,790: within 300 iterations only the ramp acts.
   ema_decay: null
   # Mode seeking (Mao et al. 2019): G's loss adds this weight / (distance between two samples for the same
   # speech per distance between their noise vectors). 0 (paper): nothing stops G from ignoring z.

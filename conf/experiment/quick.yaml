@@ -16,7 +16,10 @@ gan:
   unroll_steps: 5        # paper/official: 10; k = 3 let D win outright, k = 5 kept D(x), D(G(z)) near 0.5-0.6
   unroll_style: paper
   gradient_clip: 1.0     # paper: none; without it gradient norms swung between 0.1 and 30
-  ema_decay: 0.995       # paper: the last iterate; the average is steadier (README, "The quick preset")
+  # paper: the last iterate; the average is steadier (README, "The quick preset"). Within these 300
+  # iterations the ramp (1 + n) / (10 + n) < 0.971 is what acts (conf/train.yaml): 0.99 trained identically
+  # (the same test KDE to the digit, seeds 0 and 1; README, "The default run").
+  ema_decay: 0.995
   # paper: 0. Without it G ignored its noise and speech (a still pose, dev KDE -1.5e5); with it G follows
   # the phrases from 100 iterations on (dev KDE -178 at 100, -64 at 300).
   variety_weight: 5.0
