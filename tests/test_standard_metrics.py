@@ -109,6 +109,18 @@ def test_the_extractor_is_cached_by_content_and_settings_and_loads_as_data(motio
     assert len({first.key, other_data, other}) == 3
 
 
+def test_preparing_the_extractor_leaves_torch_s_global_generator_alone(motions, tmp_path):
+    """A training run prepares its extractor between seeding and building its model: whether the extractor is
+    trained or read from the cache must not change the run's weights and noise."""
+    settings = FgdSettings(**{**TINY_FGD, "steps": 5})
+    for _ in ("trained", "loaded from the cache"):
+        torch.manual_seed(123)
+        expected = torch.rand(4)
+        torch.manual_seed(123)
+        FgdExtractor.fit_cached(motions["train"], tmp_path, settings)
+        assert torch.equal(torch.rand(4), expected)
+
+
 # ----------------------------------------------------------------------------------------------------------
 # Beat consistency
 

@@ -387,7 +387,13 @@ class FgdExtractor:
                 f"{path}: extractor version {entry.get('version')}, expected {EXTRACTOR_VERSION}"
             )
         settings = FgdSettings(**entry["settings"])
-        model = WindowAutoencoder(entry["n_values"], settings.window, settings.feature_dim, settings.channels)
+        # Building the network draws its (then overwritten) initial weights from torch's global generator; a
+        # training run loads its extractor between seeding and building its model, so without the fork the
+        # run's weights and noise would depend on whether the extractor was in the cache.
+        with torch.random.fork_rng(devices=[]):
+            model = WindowAutoencoder(
+                entry["n_values"], settings.window, settings.feature_dim, settings.channels
+            )
         model.load_state_dict(entry["state_dict"])
         normaliser = (entry["raw_mean"].numpy(), entry["raw_std"].numpy())
         return cls(model, settings, entry["joint_names"], str(entry["key"]), dict(entry["facts"]), normaliser)
