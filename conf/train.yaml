@@ -16,6 +16,9 @@ defaults:
   - logger: tensorboard
   - callbacks: default
   - experiment: quick
+  # What a preset sets for one corpus only, where conf/experiment_data/<experiment>_<data>.yaml exists (the tiny
+  # preset's corpus sizes are the embedded corpus's own keys: data=folder experiment=tiny must not get them).
+  - optional experiment_data: ${experiment}_${data}
   # The standard metrics' settings (conf/metrics/standard.yaml), shared with python -m gesture_lit.eval.score.
   - metrics@eval.gesture_metrics: standard
 

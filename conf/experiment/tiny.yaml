@@ -9,12 +9,7 @@ gan:
   betas: [0.5, 0.9]
   unroll_steps: 2
 data:
-  corpus:
-    n_train: 4
-    n_dev: 2
-    n_test: 2
-    min_duration_s: 2.0
-    max_duration_s: 3.0
+  # (its embedded corpus's sizes, which only that corpus has: conf/experiment_data/tiny_synthetic.yaml)
   batch_size: 2
   progress: false
 trainer:
