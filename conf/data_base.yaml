@@ -1,10 +1,19 @@
 # What every corpus shares: the feature pipeline and batching (gesture_lit/data/datamodule.py). Each
 # option of the data group (conf/data/*.yaml) starts from it (`- /data_base@_here_`); it lives outside
 # conf/data/ so that it is not offered as a data option of its own.
+defaults:
+  - /skeletons@skeleton_maps   # conf/skeletons.yaml: every skeleton map, as data.skeleton_maps
+  - _self_
 _target_: gesture_lit.data.datamodule.GestureDataModule
 cache_dir: ${paths.cache_dir}/features
-# The paper's 11 upper-body joints (33 values a frame); Head_End is the Head's End Site.
-joints: [Spine, Spine1, Neck, Head, Head_End, LeftArm, LeftForeArm, LeftHand, RightArm, RightForeArm, RightHand]
+# Which BVH nodes play the paper's 11 upper-body joints (33 values a frame: Spine, Spine1, Neck, Head,
+# Head_End, LeftArm, LeftForeArm, LeftHand, RightArm, RightForeArm, RightHand): a map of conf/skeletons.yaml
+# (paper: those very names; cmu, zeggs_beat, genea2020, genea2022, rigify, reactidle), or auto: the first map
+# whose names all exist in the first training BVH (else one error: the missing joints, the closest names).
+skeleton: paper
+# The nodes by name instead, in the paper's order (e.g. [Spine, Spine1, Neck, Head, HeadEnd, ...]); given, it
+# wins over data.skeleton. null: the names data.skeleton gives (the run's checkpoint stores them here).
+joints: null
 fps: 20.0                   # model frame rate
 resample_method: interpolate # interpolate (time-based, any rate) | paper (24 fps: drop every 6th; 100: every 5th)
 translation_channels: false # the paper ignores all position channels (root fixed at its OFFSET)

@@ -17,11 +17,14 @@ clavicle) changes length when they rotate; the others are rigid bones.
   measure reported for every model (cm on the embedded corpus).
 - `skeleton_to_data` / `skeleton_from_data`: a BVH hierarchy as plain lists and numbers, so a checkpoint
   carries the export skeleton as data (loading it runs no code).
+- `choose_skeleton`: the BVH node names that play the paper's joints, from a skeleton map (`conf/skeletons.yaml`,
+  `data.skeleton=<name>`) or the first map that fits a file's names (`data.skeleton=auto`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import difflib
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -175,3 +178,60 @@ def skeleton_from_data(data: dict, frame_time: float = 0.05) -> Bvh:
         raise ValueError(f"stored skeleton is malformed ({error})") from None
     n_channels = sum(len(j.channels) for j in joints)
     return Bvh(joints, frame_time, np.zeros((1, n_channels)), path="<stored skeleton>")
+
+
+def map_joints(mapping: Mapping[str, str], name: str = "skeleton map") -> tuple[str, ...]:
+    """A skeleton map ({paper joint: node name}, one entry for each of the paper's 11 joints) as the node names
+    in the pose's column order (`UPPER_BODY_JOINTS`). ValueError names a missing or unknown paper joint."""
+    missing = [j for j in UPPER_BODY_JOINTS if j not in mapping]
+    unknown = [j for j in mapping if j not in UPPER_BODY_JOINTS]
+    if missing or unknown:
+        raise ValueError(
+            f"{name}: a map needs exactly the paper's joints {UPPER_BODY_JOINTS}"
+            + (f"; missing {missing}" if missing else "")
+            + (f"; not a paper joint: {unknown}" if unknown else "")
+        )
+    return tuple(str(mapping[j]) for j in UPPER_BODY_JOINTS)
+
+
+def _missing_with_suggestions(joints: Sequence[str], node_names: Sequence[str]) -> list[str]:
+    """'paper joint -> name (closest: a, b)' for each of the 11 `joints` absent from `node_names`."""
+    present = set(node_names)
+    lines = []
+    for paper, name in zip(UPPER_BODY_JOINTS, joints):
+        if name not in present:
+            closest = difflib.get_close_matches(name, list(node_names), n=3, cutoff=0.3)
+            lines.append(f"{paper} -> {name} (closest: {', '.join(closest) if closest else 'none'})")
+    return lines
+
+
+def choose_skeleton(
+    node_names: Sequence[str], skeleton: str, skeleton_maps: Mapping[str, Mapping[str, str]], source: str
+) -> tuple[str, tuple[str, ...]]:
+    """The skeleton map for a BVH file whose nodes are `node_names` (`source` names it in errors), and the node
+    names it gives, in the pose's column order.
+
+    skeleton: a name of `skeleton_maps` (its 11 names must all be nodes of the file), or "auto": the first map,
+        in `skeleton_maps`' order, whose 11 names all are.
+    Returns (map name, node names). Raises one ValueError that lists, for the named map (for "auto": the map
+    with the fewest), the joints missing from the file and the closest node names the file has.
+    """
+    maps = {name: map_joints(mapping, f"skeleton map {name!r}") for name, mapping in skeleton_maps.items()}
+    if skeleton != "auto" and skeleton not in maps:
+        raise ValueError(f"data.skeleton={skeleton!r} is not a skeleton map; known: auto, {', '.join(maps)}")
+    candidates = maps if skeleton == "auto" else {skeleton: maps[skeleton]}
+    present = set(node_names)
+    for name, joints in candidates.items():
+        if present.issuperset(joints):
+            return name, joints
+    if not candidates:
+        raise ValueError("data.skeleton=auto: data.skeleton_maps is empty")
+    nearest = min(candidates, key=lambda n: sum(j not in present for j in candidates[n]))
+    what = "no skeleton map fits (data.skeleton=auto); the nearest," if skeleton == "auto" else "skeleton map"
+    raise ValueError(
+        f"{source}: {what} {nearest!r}, lacks "
+        + "; ".join(_missing_with_suggestions(candidates[nearest], node_names))
+        + ". Name the nodes with data.joints=[...] (the paper's order: "
+        + ", ".join(UPPER_BODY_JOINTS)
+        + ") or add a map to conf/skeletons.yaml"
+    )

@@ -26,6 +26,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.atomic import copy_file_atomic, write_json_atomic
 from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, CheckpointError, load_run
+from gesture_lit.skeleton import map_joints
 
 log = logging.getLogger(__name__)
 
@@ -82,7 +83,16 @@ def training_signature(cfg: DictConfig) -> str:
             node = node.get(parent, {}) if isinstance(node, dict) else {}
         if isinstance(node, dict):
             node.pop(leaf, None)
-    tree.get("data", {}).pop("cache_dir", None)  # where features are cached does not change them
+    data = tree.get("data", {})
+    data.pop("cache_dir", None)  # where features are cached does not change them
+    # The skeleton maps choose data.joints (`train` sets it to the chosen names before this runs): the names are
+    # what is trained on, however they were chosen, so a default run keeps the signature it had before maps.
+    maps = data.get("skeleton_maps") or {}
+    if data.get("joints") is None and data.get("skeleton") in maps:
+        data["joints"] = list(map_joints(maps[data["skeleton"]]))
+    if data.get("joints") is not None:
+        data.pop("skeleton", None)
+        data.pop("skeleton_maps", None)
     for section in SHARED_SECTIONS:  # resolved into the model's own keys above; the rest is other models'
         tree.pop(section, None)
     if trained_with:

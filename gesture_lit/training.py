@@ -61,6 +61,9 @@ def build_datamodule(cfg: DictConfig):
     datamodule = instantiate(cfg.data, iterations_per_epoch=iterations_per_epoch)
     datamodule.prepare_data()
     datamodule.setup()
+    # The BVH nodes chosen (data.joints, or data.skeleton's map) go into the run's config, so the checkpoint,
+    # the trained-model signature and generate.py see the names trained on.
+    cfg.data.joints = list(datamodule.settings.joints)
     return datamodule
 
 

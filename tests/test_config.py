@@ -80,7 +80,8 @@ def test_every_corpus_option_keeps_the_shared_base(tmp_path):
     for option in ("synthetic", "folder", "takeuchi"):
         cfg = compose_config([f"data={option}"], tmp_path, tmp_path / "cache")
         assert cfg.data._target_ == "gesture_lit.data.datamodule.GestureDataModule"
-        assert cfg.data.fps == 20.0 and len(cfg.data.joints) == 11 and cfg.data.batch_size == 32
+        assert cfg.data.fps == 20.0 and cfg.data.skeleton == "paper" and cfg.data.batch_size == 32
+        assert len(cfg.data.skeleton_maps.paper) == 11 and cfg.data.joints is None
 
 
 def test_a_setting_of_another_model_does_not_change_a_models_training_signature(tmp_path):

@@ -27,7 +27,9 @@ from gesture_lit.data.bvh import load_bvh
 from gesture_lit.data.corpus import CorpusSplits
 from gesture_lit.data.prepare import FeatureCache, FeatureSettings, load_features
 from gesture_lit.skeleton import (
+    choose_skeleton,
     joint_parents,
+    map_joints,
     reference_link_lengths,
     skeleton_from_data,
     skeleton_statistics,
@@ -184,7 +186,10 @@ class GestureDataModule(L.LightningDataModule):
     Args:
         corpus: an object with `.splits() -> CorpusSplits` (see `gesture_lit.data.corpus`).
         cache_dir: folder of the feature cache.
-        joints: BVH node names that form the pose (the paper's 11 upper-body joints by default in conf).
+        joints: BVH node names that form the pose, in the paper's joint order; None: those `skeleton` gives.
+        skeleton: with `joints` None, a name of `skeleton_maps` or "auto" (the first map whose names all exist
+            in the first training BVH; see `gesture_lit.skeleton.choose_skeleton`), checked on that file.
+        skeleton_maps: {map name: {paper joint: BVH node name}} (conf/skeletons.yaml).
         fps, resample_method, translation_channels, align_tolerance_s, n_mfcc: see `FeatureSettings`.
         batch_size: sequences per random training batch (m in Algorithm 1; 32 in the paper).
         batches_per_iteration: independent random batches per training iteration (set by the model).
@@ -203,7 +208,9 @@ class GestureDataModule(L.LightningDataModule):
         self,
         corpus,
         cache_dir: str | Path,
-        joints: Sequence[str],
+        joints: Sequence[str] | None = None,
+        skeleton: str = "paper",
+        skeleton_maps: dict | None = None,
         fps: float = 20.0,
         resample_method: str = "interpolate",
         translation_channels: bool = False,
@@ -227,13 +234,24 @@ class GestureDataModule(L.LightningDataModule):
         self.motion_scaling = motion_scaling
         self.corpus = corpus
         self.cache = FeatureCache(cache_dir)
-        self.settings = FeatureSettings(
+        # The map to check on the first training BVH (`_choose_joints`); None where `joints` names the nodes.
+        self.skeleton_name = None if joints is not None else skeleton
+        self.skeleton_maps = dict(skeleton_maps or {})
+        if joints is None and skeleton != "auto":
+            if skeleton not in self.skeleton_maps:
+                known = ", ".join(["auto", *self.skeleton_maps])
+                raise ValueError(f"data.skeleton={skeleton!r} is not a skeleton map; known: {known}")
+            joints = map_joints(self.skeleton_maps[skeleton], f"skeleton map {skeleton!r}")
+        self.feature_options = dict(
             fps=fps,
-            joints=tuple(joints),
             resample_method=resample_method,
             translation_channels=translation_channels,
             align_tolerance_s=align_tolerance_s,
             n_mfcc=n_mfcc,
+        )
+        # None until the joints are known: with data.skeleton=auto, once the first training BVH is read.
+        self.settings = (
+            FeatureSettings(joints=tuple(joints), **self.feature_options) if joints is not None else None
         )
         if batch_size < 1 or batches_per_iteration < 1:
             raise ValueError("batch_size and batches_per_iteration must be >= 1")
@@ -267,11 +285,23 @@ class GestureDataModule(L.LightningDataModule):
         if self.features:
             return
         self.splits = self.corpus.splits()
+        if self.skeleton_name is not None:
+            self._choose_joints(self.splits["train"][0].bvh)
         for split in ("train", "dev", "test"):
             self.features[split], extracted = load_features(
                 self.splits[split], self.settings, self.cache, self.progress, f"features ({split})"
             )
             self.extracted += extracted
+
+    def _choose_joints(self, first_bvh: Path) -> None:
+        """Set the pose's joints from the skeleton map (`data.skeleton`) checked on the first training BVH."""
+        name, joints = choose_skeleton(
+            load_bvh(first_bvh).joint_names, self.skeleton_name, self.skeleton_maps, str(first_bvh)
+        )
+        if self.skeleton_name == "auto":
+            log.info("data.skeleton=auto: map %r fits %s (joints %s)", name, first_bvh, ", ".join(joints))
+        self.skeleton_name = name
+        self.settings = FeatureSettings(joints=joints, **self.feature_options)
 
     def setup(self, stage: str | None = None) -> None:
         self._load_split_features()
