@@ -88,3 +88,18 @@ def test_folder_corpus_list_files(tmp_path):
     test_list.write_text("zzz\n")
     with pytest.raises(ValueError, match="test.txt"):
         FolderCorpus(tmp_path, test_list=test_list).splits()
+
+
+def test_folder_corpus_ratios_give_a_small_folder_a_test_split(tmp_path):
+    """round(0.1 * 2) is 0: two takes still give one to train and one to test (none is left for dev)."""
+    for name in ["take1", "take2"]:
+        touch(tmp_path / f"{name}.wav")
+        touch(tmp_path / f"{name}.bvh")
+    splits = FolderCorpus(tmp_path).splits()
+    assert (len(splits.train), len(splits.dev), len(splits.test)) == (1, 0, 1)
+    for name in ["take3", "take4", "take5"]:
+        touch(tmp_path / f"{name}.wav")
+        touch(tmp_path / f"{name}.bvh")
+    splits = FolderCorpus(tmp_path).splits()
+    assert (len(splits.train), len(splits.dev), len(splits.test)) == (3, 1, 1)
+    assert len(FolderCorpus(tmp_path, dev_ratio=0.0, test_ratio=0.0).splits().train) == 5

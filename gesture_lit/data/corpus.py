@@ -111,7 +111,8 @@ class FolderCorpus:
     """Any folder of paired `<name>.wav` + `<name>.bvh` files (searched recursively; names must be unique).
 
     Split either by list files (one name per line, `#` comments allowed) or, where a list is not given, by a
-    seeded random ratio of the remaining names.
+    seeded random ratio of the remaining names (at least one name for a positive ratio while one is left to
+    train on).
     """
 
     def __init__(
@@ -159,7 +160,12 @@ class FolderCorpus:
         rest = [rest[i] for i in rng.permutation(len(rest))]
         for split in ("test", "dev"):
             if split not in assigned:
+                # A positive ratio gets at least one name, as long as one is left to train on (two long takes:
+                # one trains, one tests); test is served first.
                 count = int(round(self.ratios[split] * len(names)))
+                if self.ratios[split] > 0:
+                    count = min(max(count, 1), len(rest) - 1)
+                count = max(count, 0)
                 assigned[split], rest = sorted(rest[:count]), rest[count:]
         assigned.setdefault("train", sorted(rest))
 
