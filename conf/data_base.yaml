@@ -19,6 +19,15 @@ resample_method: interpolate # interpolate (time-based, any rate) | paper (24 fp
 translation_channels: false # the paper ignores all position channels (root fixed at its OFFSET)
 align_tolerance_s: 1.0      # larger speech/motion duration mismatch is an error
 n_mfcc: 26                  # MFCCs per frame for the deterministic baseline
+# Long takes cut into utterances (gesture_lit/data/segment.py), after the corpus has split its takes (a take's
+# pieces stay in its split); the cut points go to segments.json in the run folder. none: each file is one
+# utterance; pauses: cut in the middle of speech pauses found from the intensity; fixed: pieces of
+# segment_length_s. Where the corpus leaves no take for dev, the last piece of each training take is dev.
+segment: none
+segment_min_pause_s: 0.5      # pauses: the shortest quiet stretch (s) that is cut at
+segment_silence_db: 25.0      # pauses: quiet = this many dB below the take's loud level (its 95th percentile)
+segment_length_s: 10.0        # fixed: the length (s) of each piece
+segment_min_utterance_s: 2.0  # pauses, fixed: a piece shorter than this (s) joins its neighbour
 batch_size: 32              # m in Algorithm 1: random whole sequences per batch
 iterations_per_epoch: null  # iterations between epoch ends; null: one pass over the training set
 train_crop_frames: null     # training crop in frames (at fps): null trains on whole utterances (paper),

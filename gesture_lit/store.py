@@ -93,6 +93,9 @@ def training_signature(cfg: DictConfig) -> str:
     if data.get("joints") is not None:
         data.pop("skeleton", None)
         data.pop("skeleton_maps", None)
+    if data.get("segment", "none") == "none":  # files not cut: the cutting settings change nothing
+        for key in [k for k in data if k.startswith("segment")]:
+            data.pop(key)
     for section in SHARED_SECTIONS:  # resolved into the model's own keys above; the rest is other models'
         tree.pop(section, None)
     if trained_with:

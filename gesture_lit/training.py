@@ -312,6 +312,8 @@ def train(cfg: DictConfig) -> dict:
 
     datamodule = build_datamodule(cfg)
     log.info("data: %s", datamodule.summary())
+    if datamodule.segments:  # data.segment: where each take was cut
+        write_json_atomic(output_dir / "segments.json", datamodule.segments)
     # The field's standard metrics (FGD, beat consistency, L1 diversity, CCA): the FGD extractor is trained
     # once per corpus and settings, then read from its cache (conf/train.yaml eval.gesture_metrics).
     gesture_metrics = prepare_gesture_metrics(

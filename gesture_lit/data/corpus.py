@@ -29,11 +29,14 @@ DEV_IDS = range(1093, 1182, 2)
 
 @dataclass(frozen=True)
 class Utterance:
-    """One recording: a speech file and the motion captured with it."""
+    """One recording: a speech file and the motion captured with it; with `end_s`, the piece of them from
+    `start_s` to `end_s` seconds (a long take cut into utterances, `gesture_lit.data.segment`)."""
 
     name: str
     wav: Path
     bvh: Path
+    start_s: float = 0.0
+    end_s: float | None = None
 
 
 @dataclass

@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Callable, Iterator, Sequence
@@ -24,8 +25,9 @@ from torch.utils.data import DataLoader, Dataset, Sampler
 
 from gesture_lit.data.batches import ARRAY_KEYS, pad_collate
 from gesture_lit.data.bvh import load_bvh
-from gesture_lit.data.corpus import CorpusSplits
+from gesture_lit.data.corpus import CorpusSplits, Utterance
 from gesture_lit.data.prepare import FeatureCache, FeatureSettings, load_features
+from gesture_lit.data.segment import SEGMENT_METHODS, segment_bounds
 from gesture_lit.skeleton import (
     choose_skeleton,
     joint_parents,
@@ -194,6 +196,14 @@ class GestureDataModule(L.LightningDataModule):
         batch_size: sequences per random training batch (m in Algorithm 1; 32 in the paper).
         batches_per_iteration: independent random batches per training iteration (set by the model).
         iterations_per_epoch: training iterations between epoch ends (validation); default one pass.
+        segment: "none" (each file is one utterance), "pauses" or "fixed": cut each take (after the corpus has
+            split the takes, so a take's pieces stay in its split) at speech pauses or into fixed lengths
+            (`gesture_lit.data.segment`); the cut points are in `segments`. When the corpus leaves no take for
+            dev, the last piece of each training take is held out as dev instead (logged).
+        segment_min_pause_s: shortest pause (seconds) cut at (pauses).
+        segment_silence_db: how far (dB) below the take's loud level (95th percentile) a pause lies (pauses).
+        segment_length_s: length of each piece (seconds; fixed).
+        segment_min_utterance_s: pieces shorter than this (seconds) join a neighbour (both).
         train_crop_frames: None trains on whole utterances (the paper); an int cuts the training utterances
             into crops of that many frames (at `fps`; see `crop_sequences`). Dev and test stay whole.
         eval_batch_size: sequences per dev/test batch (in file order).
@@ -219,6 +229,11 @@ class GestureDataModule(L.LightningDataModule):
         batch_size: int = 32,
         batches_per_iteration: int = 1,
         iterations_per_epoch: int | None = None,
+        segment: str = "none",
+        segment_min_pause_s: float = 0.5,
+        segment_silence_db: float = 25.0,
+        segment_length_s: float = 10.0,
+        segment_min_utterance_s: float = 2.0,
         train_crop_frames: int | None = None,
         eval_batch_size: int = 16,
         num_workers: int = 0,
@@ -253,6 +268,26 @@ class GestureDataModule(L.LightningDataModule):
         self.settings = (
             FeatureSettings(joints=tuple(joints), **self.feature_options) if joints is not None else None
         )
+        if segment not in SEGMENT_METHODS:
+            raise ValueError(f"data.segment must be one of {', '.join(SEGMENT_METHODS)}, got {segment!r}")
+        for key, value in [
+            ("segment_min_pause_s", segment_min_pause_s),
+            ("segment_length_s", segment_length_s),
+            ("segment_min_utterance_s", segment_min_utterance_s),
+            ("segment_silence_db", segment_silence_db),
+        ]:
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"data.{key} must be a positive number of seconds (dB), got {value!r}")
+        self.segment = segment
+        self.segment_options = dict(
+            min_pause_s=segment_min_pause_s,
+            min_utterance_s=segment_min_utterance_s,
+            silence_db=segment_silence_db,
+            length_s=segment_length_s,
+        )
+        # With segment != none: one entry per utterance cut, {split, take, start_s, end_s, start_frame,
+        # end_frame} (what `train` writes to segments.json in the run folder).
+        self.segments: list[dict] = []
         if batch_size < 1 or batches_per_iteration < 1:
             raise ValueError("batch_size and batches_per_iteration must be >= 1")
         if train_crop_frames is not None and train_crop_frames < 2:
@@ -292,6 +327,49 @@ class GestureDataModule(L.LightningDataModule):
                 self.splits[split], self.settings, self.cache, self.progress, f"features ({split})"
             )
             self.extracted += extracted
+        if self.segment != "none":
+            self._cut_takes()
+
+    def _cut_takes(self) -> None:
+        """Replace each split's takes by their pieces (`segment`); record the cut points in `segments`."""
+        fps = self.settings.fps
+        pieces: dict[str, list] = {}
+        for split in ("train", "dev", "test"):
+            pieces[split] = []
+            for take, item in zip(self.splits[split], self.features[split]):
+                bounds = segment_bounds(item, self.segment, fps, **self.segment_options)
+                pieces[split].append([(take, item, start, end) for start, end in bounds])
+        if not pieces["dev"] and any(len(p) > 1 for p in pieces["train"]):
+            log.warning(
+                "data.segment: the corpus left no take for dev; the last piece of each training take (of "
+                "more than one piece) is held out as dev (dev is then not independent of training)"
+            )
+            pieces["dev"] = [[p.pop()] for p in pieces["train"] if len(p) > 1]
+        takes = {split: len(p) for split, p in pieces.items()}
+        for split, per_take in pieces.items():
+            utterances, features = [], []
+            for take, item, start, end in (piece for take_pieces in per_take for piece in take_pieces):
+                utterances.append(
+                    Utterance(f"{take.name}@{start}", take.wav, take.bvh, start / fps, end / fps)
+                )
+                features.append({key: item[key][start:end] for key in ARRAY_KEYS})
+                self.segments.append(
+                    {
+                        "split": split,
+                        "take": take.name,
+                        "start_s": start / fps,
+                        "end_s": end / fps,
+                        "start_frame": start,
+                        "end_frame": end,
+                    }
+                )
+            self.splits = dataclasses.replace(self.splits, **{split: utterances})
+            self.features[split] = features
+        log.info(
+            "data.segment=%s: %s",
+            self.segment,
+            ", ".join(f"{split} {takes[split]} takes -> {len(self.features[split])}" for split in takes),
+        )
 
     def _choose_joints(self, first_bvh: Path) -> None:
         """Set the pose's joints from the skeleton map (`data.skeleton`) checked on the first training BVH."""

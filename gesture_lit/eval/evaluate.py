@@ -68,7 +68,9 @@ def real_split(loader, unscale) -> list[np.ndarray]:
 
 def corpus_plans(utterances) -> list[dict] | None:
     """The synthetic corpus's truth (phrases, drawn modes) beside each utterance's BVH, or None when any is
-    missing (a real corpus)."""
+    missing (a real corpus) or an utterance is a piece of its files (a plan describes a whole file)."""
+    if any(u.end_s is not None for u in utterances):
+        return None
     paths = [u.bvh.with_suffix(".json") for u in utterances]
     if not all(p.is_file() for p in paths):
         return None

@@ -1,0 +1,59 @@
+"""A generated fixture: long paired takes (WAV + BVH), each the embedded corpus's utterances laid end to end
+with a second of silence (and the last pose held) between them."""
+
+import wave
+from pathlib import Path
+
+import numpy as np
+
+from gesture_lit.data.bvh import Bvh, load_bvh, save_bvh
+from gesture_lit.data.synthetic import generate_corpus
+
+
+def read_wav(path: Path) -> tuple[np.ndarray, int]:
+    with wave.open(str(path), "rb") as f:
+        return np.frombuffer(f.readframes(f.getnframes()), dtype="<i2"), f.getframerate()
+
+
+def write_wav(path: Path, samples: np.ndarray, rate: int) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with wave.open(str(path), "wb") as f:
+        f.setnchannels(1)
+        f.setsampwidth(2)
+        f.setframerate(rate)
+        f.writeframes(samples.astype("<i2").tobytes())
+
+
+def write_long_takes(
+    source: Path, n_takes: int = 2, per_take: int = 3, gap_s: float = 1.0, seed: int = 0
+) -> list[tuple[np.ndarray, int, Bvh]]:
+    """Generate `n_takes * per_take` utterances (2-3 s, 24 fps BVH) under `source` and return each take as
+    (samples, sample rate, BVH): the utterances joined with `gap_s` of silence and the held last pose."""
+    corpus = generate_corpus(
+        source, n_train=n_takes * per_take, n_dev=0, n_test=0, seed=seed, min_duration_s=2.0,
+        max_duration_s=3.0, motion_fps=(24,), progress=False,
+    )  # fmt: skip
+    wavs = sorted((corpus / "speech").glob("*.wav"), key=lambda p: int(p.stem[5:]))
+    takes = []
+    for k in range(n_takes):
+        samples, motions, rate, first = [], [], None, None
+        for wav in wavs[k * per_take : (k + 1) * per_take]:
+            audio, rate = read_wav(wav)
+            bvh = load_bvh(corpus / "motion" / f"gesture{wav.stem[5:]}.bvh")
+            first = first or bvh
+            n_frames = int(round(len(audio) / rate * bvh.fps))  # motion as long as its speech
+            motion = bvh.motion[:n_frames]
+            samples += [audio, np.zeros(int(gap_s * rate), dtype="<i2")]
+            motions += [motion, np.repeat(motion[-1:], int(round(gap_s * bvh.fps)), axis=0)]
+        takes.append(
+            (np.concatenate(samples), rate, Bvh(first.joints, first.frame_time, np.concatenate(motions)))
+        )
+    return takes
+
+
+def flat_folder(root: Path, takes, names=("take_a", "take_b")) -> Path:
+    """`root/<name>.wav` + `root/<name>.bvh` for each take."""
+    for name, (samples, rate, bvh) in zip(names, takes):
+        write_wav(root / f"{name}.wav", samples, rate)
+        save_bvh(root / f"{name}.bvh", bvh)
+    return root
