@@ -72,15 +72,17 @@ def test_train_help_offers_only_real_options_of_each_group():
     result = run_train_script(["--help"], timeout=120)
     assert result.returncode == 0, result.stderr
     (data,) = [line for line in result.stdout.splitlines() if line.startswith("data: ")]
-    assert data == "data: folder, synthetic, takeuchi"
+    assert data == "data: beat, folder, genea2020, genea2022, synthetic, takeuchi, zeggs"
     assert "_base" not in result.stdout
 
 
 def test_every_corpus_option_keeps_the_shared_base(tmp_path):
-    for option in ("synthetic", "folder", "takeuchi"):
+    for option in ("synthetic", "folder", "takeuchi", "genea2020", "genea2022", "beat", "zeggs"):
         cfg = compose_config([f"data={option}"], tmp_path, tmp_path / "cache")
         assert cfg.data._target_ == "gesture_lit.data.datamodule.GestureDataModule"
-        assert cfg.data.fps == 20.0 and cfg.data.skeleton == "paper" and cfg.data.batch_size == 32
+        assert (
+            cfg.data.fps == 20.0 and cfg.data.skeleton in cfg.data.skeleton_maps and cfg.data.batch_size == 32
+        )
         assert len(cfg.data.skeleton_maps.paper) == 11 and cfg.data.joints is None
 
 

@@ -8,6 +8,9 @@ corpus:
   train_list: null   # files of names (one per line); a split without a list is drawn by ratio
   dev_list: null
   test_list: null
-  dev_ratio: 0.1
-  test_ratio: 0.1
-  seed: 0
+  dev_ratio: 0.1     # fraction of the names drawn for dev (at least one while one is left to train on)
+  test_ratio: 0.1    # the same for test (drawn first)
+  seed: 0            # seed of the ratio split
+  speech_dir: null   # subfolder of root with the .wav files (searched recursively); null: all of root
+  motion_dir: null   # subfolder of root with the .bvh files; null: all of root
+  motion_fps: null   # the BVH files' frame rate, checked on each (an error names a file at another); null: any

@@ -127,6 +127,25 @@ def _valid_frame_time(seconds: float) -> bool:
 # Reading
 
 
+def read_frame_rate(path) -> float:
+    """A BVH file's frame rate (1 / its 'Frame Time:'), read from the header alone (the frames are not
+    parsed). ValueError names the file where the line is missing or not a positive number."""
+    with open(path, encoding="utf-8-sig", errors="replace") as f:
+        for line in f:
+            match = _FRAME_TIME_RE.match(line)
+            if match:
+                try:
+                    seconds = float(match.group(1))
+                except ValueError:
+                    seconds = float("nan")
+                if not _valid_frame_time(seconds):
+                    raise ValueError(
+                        f"{path}: 'Frame Time:' must be a positive number, found {match.group(1)!r}"
+                    )
+                return 1.0 / seconds
+    raise ValueError(f"{path}: no 'Frame Time:' line (not a BVH file?)")
+
+
 def load_bvh(path) -> Bvh:
     """Read a BVH file. Malformed input raises ValueError naming the file and the line or frame."""
     path = str(path)

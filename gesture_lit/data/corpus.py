@@ -4,8 +4,9 @@ A corpus only lists files; extracting features from them is `gesture_lit.data.pr
 
 - `TakeuchiCorpus`: the paper's corpus layout, `speech/audioN.wav` + `motion/gestureN.bvh`, with its split:
   train = ids 20 to 1091, test = even ids 1092 to 1182, dev = odd ids 1093 to 1181.
-- `FolderCorpus`: any folder of paired `<name>.wav` + `<name>.bvh` (searched recursively), split by list files
-  or by a seeded ratio.
+- `FolderCorpus`: any folder of paired `<name>.wav` + `<name>.bvh` (searched recursively, or in the named
+  speech and motion subfolders), split by list files or by a seeded ratio; the public corpora's layouts are
+  options of it (conf/data/genea.yaml, beat.yaml, zeggs.yaml), each with its motion frame rate checked.
 - `SyntheticCorpus`: the embedded default; generated on first use in the Takeuchi layout, then read as one.
 """
 
@@ -19,6 +20,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from gesture_lit.data.bvh import read_frame_rate
 
 log = logging.getLogger(__name__)
 
@@ -113,6 +116,11 @@ def _ids_in(folder: Path, pattern: str) -> set[int]:
 class FolderCorpus:
     """Any folder of paired `<name>.wav` + `<name>.bvh` files (searched recursively; names must be unique).
 
+    speech_dir, motion_dir: subfolders of `root` holding the WAV and the BVH files (searched recursively;
+        e.g. GENEA's `Audio` and `Motion`); None searches all of `root`.
+    motion_fps: the corpus's BVH frame rate: a file at another rate is an error naming it (read from the
+        header); None accepts any rate (every file is resampled to the model's rate anyway).
+
     Split either by list files (one name per line, `#` comments allowed) or, where a list is not given, by a
     seeded random ratio of the remaining names (at least one name for a positive ratio while one is left to
     train on).
@@ -127,6 +135,9 @@ class FolderCorpus:
         dev_ratio: float = 0.1,
         test_ratio: float = 0.1,
         seed: int = 0,
+        speech_dir: str | None = None,
+        motion_dir: str | None = None,
+        motion_fps: float | None = None,
     ):
         if not (0 <= dev_ratio < 1 and 0 <= test_ratio < 1 and dev_ratio + test_ratio < 1):
             raise ValueError(
@@ -136,11 +147,20 @@ class FolderCorpus:
         self.lists = {"train": train_list, "dev": dev_list, "test": test_list}
         self.ratios = {"dev": dev_ratio, "test": test_ratio}
         self.seed = seed
+        self.speech_dir, self.motion_dir, self.motion_fps = speech_dir, motion_dir, motion_fps
 
     def splits(self) -> CorpusSplits:
         root = _require_dir(self.root, "folder corpus")
-        wavs = _files_by_stem(root, ".wav")
-        bvhs = _files_by_stem(root, ".bvh")
+        wavs = _files_by_stem(_require_dir(root / (self.speech_dir or ""), "speech"), ".wav")
+        bvhs = _files_by_stem(_require_dir(root / (self.motion_dir or ""), "motion"), ".bvh")
+        if self.motion_fps is not None:
+            for path in bvhs.values():
+                fps = read_frame_rate(path)
+                if abs(fps - self.motion_fps) > 1e-3 * self.motion_fps:
+                    raise ValueError(
+                        f"{path}: {fps:.6g} fps, but this corpus's motion is {self.motion_fps:g} fps "
+                        "(data.corpus.motion_fps; null accepts any rate)"
+                    )
         skipped = [f"{wavs[n]}: no matching .bvh" for n in sorted(wavs.keys() - bvhs.keys())]
         skipped += [f"{bvhs[n]}: no matching .wav" for n in sorted(bvhs.keys() - wavs.keys())]
         for line in skipped:
