@@ -33,6 +33,11 @@ template: null
 # Also write an .mp4 per sample; null: where the video writer (the `video` extra, imageio-ffmpeg) is
 # installed, with a one-line note where it is not.
 video: null
+# Warn (one line on stderr per WAV) where more than this fraction of the frames of any speech feature lies
+# outside the range of the model's training speech (the min / max over its training split, which the
+# checkpoint's speech scaler holds): the model has not seen such speech, and its motion may be still or odd.
+# 0.02 is the 2 % that issue 16 asks of the embedded corpus's coverage of real speech; null: no check.
+coverage_warning: 0.02
 
 hydra:
   job:

@@ -12,8 +12,10 @@ video=true, `.mp4` (stick figure with the speech as sound track; the default whe
 extra, imageio-ffmpeg, is installed, and said so where it is not). Without `ckpt` it takes the most recent run
 under outputs/, or, where there is none, the model shipped inside the package (`gesture_lit/pretrained/`).
 Features are extracted with the training run's settings and scaled with its scalers, both read from the
-checkpoint, which is data: loading it runs no code from it (see `gesture_lit.checkpoint`). Exit status and
-error reports: see `gesture_lit.command`.
+checkpoint, which is data: loading it runs no code from it (see `gesture_lit.checkpoint`). Where more than
+`coverage_warning` (2 %) of a feature's frames lie outside the range of the model's training speech, one
+warning line per WAV names the features and fractions (see `gesture_lit.coverage`). Exit status and error
+reports: see `gesture_lit.command`.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.checks import check_integer
 from gesture_lit.command import command_app, in_multirun, run_app
+from gesture_lit.coverage import coverage_warning
 from gesture_lit.data.features import load_sound, mfcc_from_sound, prosody_from_sound
 
 
@@ -84,8 +87,9 @@ def reused_model(run: Path) -> Path | None:
     return stored
 
 
-def speech_batch(wav: Path, config: dict, scalers: dict) -> dict:
-    """The speech of a WAV file as a one-sequence batch, with the run's features and scaling."""
+def speech_features(wav: Path, config: dict) -> dict[str, np.ndarray]:
+    """The speech of a WAV file as the run's features in their own units (before scaling): "speech" (T, 6),
+    the prosodic features (`PROSODY_COLUMNS`), and "mfcc" (T, n_mfcc), both cut to the same T frames."""
     data = config["data"]
     sound = load_sound(wav)
     prosody = prosody_from_sound(sound, fps=data["fps"], name=str(wav))
@@ -93,8 +97,17 @@ def speech_batch(wav: Path, config: dict, scalers: dict) -> dict:
     n = min(len(prosody), len(mfcc))
     if n < 2:
         raise GenerateError(f"{wav}: too short to generate motion ({n} frames)")
-    prosody = scalers["speech"].transform(prosody[:n])
-    mfcc = scalers["mfcc"].transform(mfcc[:n])
+    return {"speech": prosody[:n], "mfcc": mfcc[:n]}
+
+
+def speech_batch(wav: Path, config: dict, scalers: dict, features: dict | None = None) -> dict:
+    """The speech of a WAV file as a one-sequence batch, with the run's features (`speech_features`, or
+    `features` where they are already extracted) and scaling."""
+    if features is None:
+        features = speech_features(wav, config)
+    n = len(features["speech"])
+    prosody = scalers["speech"].transform(features["speech"])
+    mfcc = scalers["mfcc"].transform(features["mfcc"])
     pose_dim = len(scalers["motion"].data_min)
     return {
         "speech": torch.from_numpy(np.asarray(prosody, np.float32))[None],
@@ -222,6 +235,15 @@ def noise_settings(cfg: DictConfig) -> tuple[str | None, int | None, float | Non
     return kind, F, p_repeat
 
 
+def coverage_limit(value: object) -> float | None:
+    """The `coverage_warning` setting: a fraction from 0 to 1, or None (no check)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
+        raise GenerateError(f"coverage_warning must be a fraction from 0 to 1 (or null), got {value!r}")
+    return float(value)
+
+
 def run(cfg: DictConfig) -> list[Path]:
     """Generate for the settings of conf/generate.yaml; returns the files written (nothing is left behind
     where it fails)."""
@@ -232,6 +254,7 @@ def run(cfg: DictConfig) -> list[Path]:
     seed = check_integer(cfg.seed, "seed", None, error=GenerateError)
     samples = check_integer(cfg.samples, "samples", 1, error=GenerateError)
     video = want_video(cfg.video)
+    limit = coverage_limit(cfg.get("coverage_warning"))
     # checked before any work is done, made once there is output
     outs = [output_folder(cfg.out, wav, Path(cfg.paths.log_dir)) for wav in wavs]
     checkpoint = find_checkpoint(cfg.ckpt, Path(str(cfg.outputs)), str(cfg.which))
@@ -250,7 +273,14 @@ def run(cfg: DictConfig) -> list[Path]:
             file=sys.stderr,
         )
     seeds = list(range(seed, seed + samples))
-    motions = [generate_samples(model, speech_batch(wav, config, scalers), seeds, scalers) for wav in wavs]
+    key = getattr(model, "speech_feature", "speech")  # the features the model reads
+    motions = []
+    for wav in wavs:
+        features = speech_features(wav, config)
+        warning = coverage_warning(wav, features[key], scalers[key], key, limit)
+        if warning is not None:
+            print(warning, file=sys.stderr)
+        motions.append(generate_samples(model, speech_batch(wav, config, scalers, features), seeds, scalers))
 
     from gesture_lit.export import export_bvh
 

@@ -39,6 +39,13 @@ def tone_wav(path, seconds=2.0, rate=16000):
     t = np.arange(int(seconds * rate)) / rate
     f0 = 140 + 40 * np.sin(2 * np.pi * 0.7 * t)
     signal = 0.3 * np.sin(2 * np.pi * np.cumsum(f0) / rate) * (0.6 + 0.4 * np.sin(2 * np.pi * 3 * t) ** 2)
+    # faded in and out over 0.2 s, as speech starts: a tone that starts at full level makes the first frame's
+    # energy rise steeper than any of the embedded corpus's, and generate would warn about it
+    signal *= np.clip(np.minimum(t, t[-1] - t) / 0.2, 0.0, 1.0)
+    return write_wav(path, signal, rate)
+
+
+def write_wav(path, signal, rate=16000):
     with wave.open(str(path), "wb") as w:
         w.setnchannels(1)
         w.setsampwidth(2)
@@ -199,7 +206,8 @@ def deterministic_checkpoint(tmp_path):
 
 def test_noise_settings_for_a_deterministic_model_are_warned_about(tmp_path, capsys):
     checkpoint, wav = deterministic_checkpoint(tmp_path), tone_wav(tmp_path / "speech.wav")
-    common = [f"ckpt={checkpoint}", f"audio={wav}", "samples=1", "video=false"]
+    # the baseline reads MFCCs, and the tone's lie outside the corpus's: that warning is not this test's
+    common = [f"ckpt={checkpoint}", f"audio={wav}", "samples=1", "video=false", "coverage_warning=null"]
     assert main([*common, f"out={tmp_path / 'a'}"]) == 0
     assert "warning" not in capsys.readouterr().err
     assert main([*common, f"out={tmp_path / 'b'}", "noise=variating", "noise.F=40"]) == 0
@@ -269,6 +277,7 @@ def test_help_exits_0_and_lists_every_setting():
     assert result.returncode == 0, result.stderr
     listed = {line.split(":")[0] for line in result.stdout.splitlines() if re.match(r"\w+:", line)}
     settings = {"ckpt", "which", "outputs", "audio", "noise", "seed", "samples", "out", "template", "video"}
+    settings |= {"coverage_warning"}
     assert settings <= listed, result.stdout
     assert "noise=repeat | variating" in result.stdout
 
@@ -350,3 +359,102 @@ def test_each_speech_file_gets_a_noise_draw_of_its_own(tmp_path, capsys):
     assert main([*common, f"audio={folder / 'a.wav'}", f"out={tmp_path / 'again'}"]) == 0
     np.testing.assert_array_equal(np.load(tmp_path / "again" / "a_sample0.npy"), a)
     capsys.readouterr()
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Speech outside the model's training range (issue 16, item 6)
+
+
+def test_outside_range_fractions_counts_the_frames_beyond_either_bound_per_column():
+    from gesture_lit.coverage import outside_range_fractions
+
+    frames = np.array([[0.0, 5.0], [1.0, 5.0], [2.0, 5.0], [3.0, 9.0]])
+    fractions = outside_range_fractions(frames, low=[0.0, 6.0], high=[2.0, 6.0])
+    np.testing.assert_allclose(fractions, [0.25, 1.0])  # a bound itself is inside; 3 > 2 is out
+    np.testing.assert_array_equal(outside_range_fractions(np.zeros((0, 2)), [0, 0], [1, 1]), [0.0, 0.0])
+    with pytest.raises(ValueError, match="do not fit"):
+        outside_range_fractions(frames, low=[0.0], high=[1.0])
+
+
+def test_coverage_warning_names_each_feature_over_the_limit():
+    from gesture_lit.coverage import coverage_warning
+    from gesture_lit.data.datamodule import MinMaxScaler
+
+    scaler = MinMaxScaler(np.zeros(6), np.ones(6))
+    frames = np.full((50, 6), 0.5)
+    frames[:14, 3] = 1.5  # f0: 28 % of the frames
+    frames[:1, 4] = -1.0  # d_f0: 2 %, not more than the limit
+    line = coverage_warning("a.wav", frames, scaler, "speech", 0.02)
+    assert line == (
+        "generate: warning: a.wav: speech outside the model's training range (more than 2 % of a feature's "
+        "frames, coverage_warning=0.02): f0 28.0 % of frames; the motion may be still or odd"
+    )
+    assert coverage_warning("a.wav", frames, scaler, "speech", 0.5) is None
+    assert coverage_warning("a.wav", frames, scaler, "speech", None) is None
+
+
+def test_a_pure_high_tone_is_warned_about_naming_f0(tmp_path, capsys):
+    """A 500 Hz tone: f0 log(501) - 4 = 2.2 against the embedded corpus's highest 1.40 (220 Hz)."""
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    t = np.arange(32000) / 16000
+    wav = write_wav(tmp_path / "whistle.wav", 0.3 * np.sin(2 * np.pi * 500 * t) * np.clip(t / 0.2, 0, 1))
+    common = [f"ckpt={SHIPPED_CHECKPOINT}", f"audio={wav}", "samples=1", "video=false"]
+    assert main([*common, f"out={tmp_path / 'out'}"]) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "training range" in line]
+    assert len(warnings) == 1, warnings
+    assert warnings[0].startswith(f"generate: warning: {wav}: speech outside the model's training range")
+    assert re.search(r"\bf0 (\d+\.\d) % of frames", warnings[0])
+    assert float(re.search(r"\bf0 (\d+\.\d) %", warnings[0]).group(1)) > 50
+    assert main([*common, f"out={tmp_path / 'quiet'}", "coverage_warning=null"]) == 0
+    assert "training range" not in capsys.readouterr().err
+    assert main([*common, f"out={tmp_path / 'bad'}", "coverage_warning=2"]) == 2
+    assert "coverage_warning must be a fraction from 0 to 1" in capsys.readouterr().err
+
+
+def test_speech_inside_the_training_range_gives_no_warning(tmp_path, capsys):
+    """The test tone lies inside the shipped model's range; and any WAV is inside the range of its own
+    features (the check against a scaler fitted on them)."""
+    from gesture_lit.coverage import coverage_warning
+    from gesture_lit.data.datamodule import MinMaxScaler
+    from gesture_lit.generate import speech_features
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    wav = tone_wav(tmp_path / "speech.wav")
+    assert (
+        main([f"ckpt={SHIPPED_CHECKPOINT}", f"audio={wav}", "samples=1", "video=false", f"out={tmp_path}"])
+        == 0
+    )
+    assert "warning" not in capsys.readouterr().err
+    frames = speech_features(wav, {"data": {"fps": 20.0, "n_mfcc": 26}})["speech"]
+    assert coverage_warning(wav, frames, MinMaxScaler().fit(frames), "speech", 0.0) is None
+
+
+# The figures the README gives for the shipped model on the CMU ARCTIC recordings (% of frames outside).
+ARCTIC_OUTSIDE = {
+    "arctic_a0007": {"energy": 0.0, "d_energy": 0.0, "dd_energy": 0.0, "f0": 0.0, "d_f0": 3.8, "dd_f0": 0.0},
+    "arctic_a0009": {"energy": 4.9, "d_energy": 0.0, "dd_energy": 0.0, "f0": 6.6, "d_f0": 9.8, "dd_f0": 1.6},
+}
+
+
+def test_the_coverage_command_gives_the_readme_figures_on_the_cmu_arctic_recordings(capsys):
+    from conftest import REAL_DATA
+
+    from gesture_lit.coverage import main as coverage_main
+    from gesture_lit.coverage import measure
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    folder = REAL_DATA / "cmu_arctic"
+    if not folder.is_dir():
+        pytest.skip(f"the real recordings are not here ({folder})")
+    wavs = sorted(folder.glob("*.wav"))
+    rows = measure(wavs, SHIPPED_CHECKPOINT)
+    measured = {
+        wav.stem: {k: round(100 * v, 1) for k, v in row.outside.items()} for wav, row in zip(wavs, rows)
+    }
+    assert measured == ARCTIC_OUTSIDE
+    assert coverage_main([str(folder)]) == 0
+    out = capsys.readouterr().out
+    assert "all 2 recordings (140 frames): energy 2.1 % (1 %)" in out and "d_f0 6.4 % (27 %)" in out
+    assert coverage_main([str(folder / "missing.wav")]) == 2
+    assert "missing.wav" in capsys.readouterr().err
