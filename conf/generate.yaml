@@ -8,6 +8,7 @@ defaults:
   # the checkpoint's. Only the kind is taken from conf/noise/: F and p_repeat below stay the checkpoint's
   # unless given.
   - noise: null
+  - /skeletons@skeleton_maps   # conf/skeletons.yaml: every skeleton map, as skeleton_maps (for `skeleton`)
   - _self_
 
 # Names the folder of a multirun's jobs: ${paths.log_dir}/<task_name>/multiruns/ (conf/hydra/command.yaml).
@@ -30,6 +31,12 @@ samples: 3           # samples per speech file
 out: null
 # BVH skeleton the samples are exported onto; null: the one stored in the checkpoint (the run's training data).
 template: null
+# The template is another character: a map of conf/skeletons.yaml naming its nodes for the paper's 11 joints
+# (paper, cmu, zeggs_beat, genea2020, genea2022, rigify, reactidle), or auto: the first map whose names all exist
+# in the template. The motion is carried over bone by bone onto its proportions, units and axes (the links'
+# turns from the rest pose; gesture_lit/export.py), its other joints at rest. null: the template has the
+# model's own joints and gets the positions as generated.
+skeleton: null
 # Also write an .mp4 per sample; null: where the video writer (the `video` extra, imageio-ffmpeg) is
 # installed, with a one-line note where it is not.
 video: null
@@ -48,4 +55,5 @@ hydra:
         python generate.py audio=speech.wav                     # 3 samples from the newest run
         python generate.py ckpt=<run folder or .ckpt> audio=<wav or folder> noise=variating noise.F=40
         python generate.py -m audio=a.wav,b.wav seed=0,1 samples=1   # four jobs, each in its own folder
+        python generate.py audio=speech.wav template=character.bvh skeleton=auto   # onto another skeleton
       noise=repeat | variating chooses the noise kind (not given: the checkpoint's).

@@ -35,6 +35,18 @@ generated positions by the constant shift first-frame root position - root OFFSE
 OFFSET components (readers that let position channels replace OFFSETs, as Blender does, then see the rest
 skeleton). Bone lengths are the template's: generated positions whose bone lengths differ cannot be hit
 exactly; ``export_bvh`` reports the error that remains.
+
+Another character (``retarget_positions``). Positions generated on the training skeleton do not fit a
+character of other proportions, units or axes: they are carried over link by link first. Each link of the 11
+paper joints (parent -> child, as ``joint_parents`` finds them) turns, in each frame, from its direction on the
+training skeleton at rest by a swing; that swing, expressed in the template's axes, turns the template's own
+rest link, stretched as the generated link is against its rest length (a link through a node that is not
+generated, the clavicle between Spine1 and an arm, changes length as that node turns). The template's axes are found from the two skeletons at rest (every
+channel 0): the rotation that best carries the training skeleton's torso and shoulders (Spine to Spine1,
+Neck, Head, LeftArm, RightArm) onto the template's (Kabsch). Spine, the chain's root, moves as generated,
+scaled by the ratio of the skeletons' summed link lengths. On the training skeleton itself this gives back
+the generated positions wherever their links have the rest lengths; on another, it gives positions that the
+template's bones can reach, which ``positions_to_bvh`` then solves for.
 """
 
 from __future__ import annotations
@@ -45,7 +57,7 @@ from pathlib import Path
 import numpy as np
 
 from gesture_lit.data.bvh import POSITION_CHANNELS, ROTATION_CHANNELS, Bvh, BvhJoint, load_bvh, save_bvh
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
+from gesture_lit.skeleton import UPPER_BODY_JOINTS, joint_parents, topological_order
 
 _AXIS = {"X": 0, "Y": 1, "Z": 2}
 _LOCK_COS = 1e-8  # |cos(middle angle)| below this: gimbal lock, the first and last angles merge
@@ -477,3 +489,62 @@ def export_bvh(
         raise ValueError(f"{path}: cannot export: {error}") from None
     save_bvh(path, bvh, precision=precision)
     return position_error(load_bvh(path), positions, joint_names)
+
+
+# The paper joints whose rest directions from Spine fix the template's axes against the training skeleton's:
+# the torso and the shoulders, which point the same way on any character whatever its arms' rest pose.
+ALIGNMENT_JOINTS = ("Spine1", "Neck", "Head", "LeftArm", "RightArm")
+
+
+def rest_positions(bvh: Bvh, joint_names: Sequence[str]) -> np.ndarray:
+    """(J, 3) world positions of the named nodes with every channel 0 (the skeleton at rest, the root at its
+    OFFSET)."""
+    zero = np.zeros((1, bvh.motion.shape[1]))
+    return Bvh(bvh.joints, bvh.frame_time, zero, bvh.path).positions(translation_channels=False)[0][
+        bvh.index(list(joint_names))
+    ]
+
+
+def retarget_positions(
+    positions: np.ndarray,
+    source: Bvh,
+    source_joints: Sequence[str],
+    template: Bvh,
+    template_joints: Sequence[str],
+) -> np.ndarray:
+    """Positions of the paper's 11 joints generated on the skeleton ``source`` (nodes ``source_joints``)
+    carried over onto ``template``'s (nodes ``template_joints``, the same paper joints in the same order):
+    the method is in the module docstring. positions: (T, 33) or (T, 11, 3) in ``source``'s file units;
+    returns (T, 33) in ``template``'s, the positions to export with ``joint_names=template_joints``."""
+    if len(source_joints) != len(UPPER_BODY_JOINTS) or len(template_joints) != len(UPPER_BODY_JOINTS):
+        raise ValueError(
+            f"retargeting needs the paper's {len(UPPER_BODY_JOINTS)} joints; got {len(source_joints)} "
+            f"and {len(template_joints)} names"
+        )
+    generated = as_joint_frames(positions, len(source_joints))
+    n_frames = len(generated)
+    parents = joint_parents(source, source_joints)
+    source_rest = rest_positions(source, source_joints)
+    template_rest = rest_positions(template, template_joints)
+    root = parents.index(-1)  # Spine
+    torso = [UPPER_BODY_JOINTS.index(name) for name in ALIGNMENT_JOINTS]
+    axes = _best_rotation(
+        (source_rest[torso] - source_rest[root])[None], (template_rest[torso] - template_rest[root])[None]
+    )[0]  # the source's axes -> the template's
+    pairs = [(p, j) for j, p in enumerate(parents) if p >= 0]
+    source_length = sum(np.linalg.norm(source_rest[j] - source_rest[p]) for p, j in pairs)
+    template_length = sum(np.linalg.norm(template_rest[j] - template_rest[p]) for p, j in pairs)
+    scale = template_length / source_length if source_length > 0 else 1.0
+    result = np.empty_like(generated)
+    result[:, root] = template_rest[root] + scale * (generated[:, root] - source_rest[root]) @ axes.T
+    for j in topological_order(parents):
+        p = parents[j]
+        if p < 0:
+            continue
+        rest_link, link = source_rest[j] - source_rest[p], generated[:, j] - generated[:, p]
+        swing = _swing(np.broadcast_to(rest_link, (n_frames, 3)), link)  # (T, 3, 3), in the source's axes
+        rest_length = np.linalg.norm(rest_link)
+        stretch = np.linalg.norm(link, axis=-1) / rest_length if rest_length > 0 else np.ones(n_frames)
+        turned = (axes @ swing @ axes.T) @ (template_rest[j] - template_rest[p])
+        result[:, j] = result[:, p] + stretch[:, None] * turned
+    return result.reshape(n_frames, -1)

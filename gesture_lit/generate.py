@@ -2,12 +2,13 @@
 
     python generate.py [ckpt=<run folder or .ckpt>] audio=<wav or folder of wavs> [noise=variating]
                        [noise.F=40] [seed=0] [samples=3] [out=<folder>] [which=last|best] [template=<bvh>]
-                       [video=true]
+                       [skeleton=<map>|auto] [video=true] [coverage_warning=0.02]
     python generate.py --help                               # every setting, with its value
     python generate.py -m audio=a.wav,b.wav seed=0,1        # a multirun: each job in its own folder
 
 For each of `samples` noise seeds (seed, seed + 1, ...) it writes `<wav name>_sample<k>.npy` (T x 33 poses,
-file units, 20 fps), `.bvh` (the full skeleton, by inverse kinematics, see `gesture_lit.export`) and, with
+file units, 20 fps), `.bvh` (the full skeleton, by inverse kinematics, see `gesture_lit.export`; with
+`skeleton`, another character's, `template`, its motion carried over onto its bones) and, with
 video=true, `.mp4` (stick figure with the speech as sound track; the default where the optional `video`
 extra, imageio-ffmpeg, is installed, and said so where it is not). Without `ckpt` it takes the most recent run
 under outputs/, or, where there is none, the model shipped inside the package (`gesture_lit/pretrained/`).
@@ -22,7 +23,9 @@ from __future__ import annotations
 
 import sys
 import zlib
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
@@ -161,6 +164,63 @@ def template_skeleton(template: str | None, skeleton: dict | None):
     return skeleton_from_data(skeleton)
 
 
+class ExportTarget(NamedTuple):
+    """Where the samples' BVH files go: the skeleton, and how the model's joints reach it."""
+
+    template: Any  # the Bvh the samples are exported onto
+    joints: list[str]  # its nodes that play the model's joints, in the pose's order
+    skeleton_map: str | None  # the map of conf/skeletons.yaml that named them; None: the model's own names
+    retarget: Callable[[np.ndarray], np.ndarray] | None  # positions onto the template; None: as generated
+
+
+def export_target(
+    template: str | None, skeleton: str | None, skeleton_maps: Mapping, stored: dict | None, joints: list[str]
+) -> ExportTarget:
+    """The skeleton the samples are exported onto, from the `template` and `skeleton` settings.
+
+    skeleton None: the template (or the checkpoint's stored skeleton) must have the model's joints, `joints`,
+    and gets the positions as generated (the training character). skeleton a map name of `skeleton_maps` or
+    auto (`choose_skeleton` on the template's nodes): another character; its nodes of that map play the
+    paper's joints and the positions are carried over onto its bones (`retarget_positions`) from the
+    checkpoint's stored training skeleton. GenerateError names the file and joints where they do not fit."""
+    from gesture_lit.export import retarget_positions
+    from gesture_lit.skeleton import UPPER_BODY_JOINTS, choose_skeleton, skeleton_from_data
+
+    bvh = template_skeleton(template, stored)
+    if skeleton is None:
+        missing = [name for name in joints if name not in set(bvh.joint_names)]
+        if missing:
+            raise GenerateError(
+                f"template={template} has no node {', '.join(missing)} (the model's joints): for another "
+                "character give skeleton=<map>|auto (the maps of conf/skeletons.yaml)"
+            )
+        return ExportTarget(bvh, list(joints), None, None)
+    if template is None:
+        raise GenerateError(
+            f"skeleton={skeleton} maps the joints of another character: give template=<bvh> too"
+        )
+    if stored is None:
+        raise GenerateError(
+            "the checkpoint stores no training skeleton (an older gesture-lit run): its motion cannot be carried "
+            "onto another skeleton"
+        )
+    if len(joints) != len(UPPER_BODY_JOINTS):
+        raise GenerateError(
+            f"skeleton={skeleton} maps the paper's {len(UPPER_BODY_JOINTS)} joints; the model generates "
+            f"{len(joints)} ({', '.join(joints)})"
+        )
+    maps = OmegaConf.to_container(skeleton_maps) if isinstance(skeleton_maps, DictConfig) else skeleton_maps
+    try:
+        name, names = choose_skeleton(bvh.joint_names, str(skeleton), maps or {}, str(template), "skeleton")
+    except ValueError as error:
+        raise GenerateError(str(error)) from None
+    source = skeleton_from_data(stored)
+    names = list(names)
+    return ExportTarget(
+        bvh, names, name, lambda motion: retarget_positions(motion, source, joints, bvh, names)
+    )
+
+
 def want_video(value: object) -> bool:
     """The `video` setting: true / false (also 1 / 0, yes / no), or None (not given): whether the video
     writer is installed."""
@@ -272,6 +332,8 @@ def run(cfg: DictConfig) -> list[Path]:
             f"no noise: {' '.join(noise_options)} has no effect and every sample is the same",
             file=sys.stderr,
         )
+    joints = list(config["data"]["joints"])
+    target = export_target(cfg.template, cfg.get("skeleton"), cfg.get("skeleton_maps"), skeleton, joints)
     seeds = list(range(seed, seed + samples))
     key = getattr(model, "speech_feature", "speech")  # the features the model reads
     motions = []
@@ -284,9 +346,8 @@ def run(cfg: DictConfig) -> list[Path]:
 
     from gesture_lit.export import export_bvh
 
-    template = template_skeleton(cfg.template, skeleton)
     fps = float(config["data"]["fps"])
-    joints = list(config["data"]["joints"])
+    onto = "" if target.skeleton_map is None else f" on {cfg.template} (skeleton map {target.skeleton_map})"
     written: list[Path] = []
     reports: list[str] = []
     try:
@@ -297,9 +358,13 @@ def run(cfg: DictConfig) -> list[Path]:
                 written.append(stem.with_suffix(".npy"))
                 np.save(written[-1], motion.astype(np.float32))
                 written.append(stem.with_suffix(".bvh"))
-                error = export_bvh(written[-1], motion, template, joint_names=joints, fps=fps)
+                positions = motion if target.retarget is None else target.retarget(motion)
+                error = export_bvh(
+                    written[-1], positions, target.template, joint_names=target.joints, fps=fps
+                )
                 reports.append(
-                    f"{stem}.bvh: {len(motion)} frames; IK position error max {error['max_error']:.3g} file units"
+                    f"{stem}.bvh: {len(motion)} frames{onto}; IK position error max {error['max_error']:.3g} "
+                    "file units"
                 )
                 if video:
                     from gesture_lit.render import render_video

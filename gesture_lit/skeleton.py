@@ -206,32 +206,38 @@ def _missing_with_suggestions(joints: Sequence[str], node_names: Sequence[str]) 
 
 
 def choose_skeleton(
-    node_names: Sequence[str], skeleton: str, skeleton_maps: Mapping[str, Mapping[str, str]], source: str
+    node_names: Sequence[str],
+    skeleton: str,
+    skeleton_maps: Mapping[str, Mapping[str, str]],
+    source: str,
+    setting: str = "data.skeleton",
 ) -> tuple[str, tuple[str, ...]]:
     """The skeleton map for a BVH file whose nodes are `node_names` (`source` names it in errors), and the node
     names it gives, in the pose's column order.
 
     skeleton: a name of `skeleton_maps` (its 11 names must all be nodes of the file), or "auto": the first map,
         in `skeleton_maps`' order, whose 11 names all are.
+    setting: the setting errors name (train.py's data.skeleton, generate.py's skeleton).
     Returns (map name, node names). Raises one ValueError that lists, for the named map (for "auto": the map
     with the fewest), the joints missing from the file and the closest node names the file has.
     """
     maps = {name: map_joints(mapping, f"skeleton map {name!r}") for name, mapping in skeleton_maps.items()}
     if skeleton != "auto" and skeleton not in maps:
-        raise ValueError(f"data.skeleton={skeleton!r} is not a skeleton map; known: auto, {', '.join(maps)}")
+        raise ValueError(f"{setting}={skeleton!r} is not a skeleton map; known: auto, {', '.join(maps)}")
     candidates = maps if skeleton == "auto" else {skeleton: maps[skeleton]}
     present = set(node_names)
     for name, joints in candidates.items():
         if present.issuperset(joints):
             return name, joints
     if not candidates:
-        raise ValueError("data.skeleton=auto: data.skeleton_maps is empty")
+        raise ValueError(f"{setting}=auto: {setting}_maps is empty")
     nearest = min(candidates, key=lambda n: sum(j not in present for j in candidates[n]))
-    what = "no skeleton map fits (data.skeleton=auto); the nearest," if skeleton == "auto" else "skeleton map"
+    what = f"no skeleton map fits ({setting}=auto); the nearest," if skeleton == "auto" else "skeleton map"
+    by_name = (
+        f"Name the nodes with data.joints=[...] (the paper's order: {', '.join(UPPER_BODY_JOINTS)}) or add"
+    )
     raise ValueError(
         f"{source}: {what} {nearest!r}, lacks "
         + "; ".join(_missing_with_suggestions(candidates[nearest], node_names))
-        + ". Name the nodes with data.joints=[...] (the paper's order: "
-        + ", ".join(UPPER_BODY_JOINTS)
-        + ") or add a map to conf/skeletons.yaml"
+        + f". {by_name if setting == 'data.skeleton' else 'Add'} a map to conf/skeletons.yaml"
     )

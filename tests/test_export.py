@@ -6,7 +6,14 @@ from scipy.spatial.transform import Rotation
 
 from gesture_lit.data.bvh import Bvh, BvhJoint, forward_kinematics, load_bvh, resample
 from gesture_lit.data.synthetic import _skeleton_joints
-from gesture_lit.export import euler_to_matrix, export_bvh, matrix_to_euler, position_error, positions_to_bvh
+from gesture_lit.export import (
+    euler_to_matrix,
+    export_bvh,
+    matrix_to_euler,
+    position_error,
+    positions_to_bvh,
+    retarget_positions,
+)
 from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
@@ -219,3 +226,52 @@ def test_reactidle_skeleton_with_blender_names(real_data_dir, tmp_path):
     # by the root's first-frame position.
     shift = reread.positions(True)[:, 0] - reread.positions(False)[:, 0]
     np.testing.assert_allclose(reread.positions(True) - shift[:, None], reread.positions(False), atol=1e-9)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Another character (retarget_positions)
+
+
+def nodes_at_rest(bvh: Bvh, generated) -> list[str]:
+    """The nodes with rotation channels and no generated node below them: the export leaves them at rest."""
+    below = [False] * len(bvh.joints)
+    for i in reversed(range(len(bvh.joints))):
+        parent = bvh.joints[i].parent
+        if parent >= 0 and (below[i] or bvh.joints[i].name in generated):
+            below[parent] = True
+    return [
+        j.name for j, b in zip(bvh.joints, below) if not b and any(c.endswith("rotation") for c in j.channels)
+    ]
+
+
+def test_a_scaled_turned_renamed_character_gets_the_motion_exactly(tmp_path):
+    """The synthetic skeleton in metres instead of centimetres, Z-up instead of Y-up, every node renamed: the
+    carried-over positions are the generated ones in its units and axes (the bones agree), and its file
+    reproduces them; the joints with nothing generated below stay at rest."""
+    source = synthetic_template(60, amplitude_deg=20.0, seed=2)
+    positions = source.positions(translation_channels=False)[:, source.index(UPPER_BODY_JOINTS)]
+    turn = Rotation.from_euler("x", 90, degrees=True).as_matrix()
+    joints = [
+        BvhJoint(f"c_{j.name}", j.parent, 0.01 * turn @ j.offset, list(j.channels), j.end_site)
+        for j in source.joints
+    ]
+    template = Bvh(joints, source.frame_time, np.zeros((1, source.motion.shape[1])))
+    names = [f"c_{name}" for name in UPPER_BODY_JOINTS]
+    moved = retarget_positions(positions.reshape(60, 33), source, UPPER_BODY_JOINTS, template, names)
+    expected = 0.01 * positions @ turn.T
+    np.testing.assert_allclose(moved.reshape(60, 11, 3), expected, atol=1e-9)
+    report = export_bvh(tmp_path / "c.bvh", moved, template, names, fps=20.0)
+    reread = load_bvh(tmp_path / "c.bvh")
+    assert reread.joint_names == template.joint_names
+    reached = reread.positions(translation_channels=False)[:, reread.index(names)]
+    assert np.linalg.norm(reached - expected, axis=-1).max() < 1e-6  # 1e-4 cm: six decimals of a degree
+    assert report["max_error"] < 1e-6
+    at_rest = nodes_at_rest(reread, names)
+    assert {"c_LeftUpLeg", "c_RightFoot", "c_LeftHand"} <= set(at_rest)
+    assert np.all(reread.motion[:, rotation_columns(reread, at_rest)] == 0.0)
+
+
+def test_retargeting_needs_the_paper_joints():
+    source = synthetic_template(2, amplitude_deg=0.0, seed=0)
+    with pytest.raises(ValueError, match="needs the paper's 11 joints"):
+        retarget_positions(np.zeros((2, 6)), source, ["Spine", "Neck"], source, ["Spine", "Neck"])

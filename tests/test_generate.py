@@ -277,7 +277,7 @@ def test_help_exits_0_and_lists_every_setting():
     assert result.returncode == 0, result.stderr
     listed = {line.split(":")[0] for line in result.stdout.splitlines() if re.match(r"\w+:", line)}
     settings = {"ckpt", "which", "outputs", "audio", "noise", "seed", "samples", "out", "template", "video"}
-    settings |= {"coverage_warning"}
+    settings |= {"coverage_warning", "skeleton", "skeleton_maps"}
     assert settings <= listed, result.stdout
     assert "noise=repeat | variating" in result.stdout
 
@@ -458,3 +458,101 @@ def test_the_coverage_command_gives_the_readme_figures_on_the_cmu_arctic_recordi
     assert "all 2 recordings (140 frames): energy 2.1 % (1 %)" in out and "d_f0 6.4 % (27 %)" in out
     assert coverage_main([str(folder / "missing.wav")]) == 2
     assert "missing.wav" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Onto another character's skeleton (template=<bvh> skeleton=<map>|auto; issue 16, item 5)
+
+
+def elbow_angles(positions, arm, forearm, hand):
+    """(T,) degrees between the upper arm and the forearm; positions (T, J, 3)."""
+    upper, lower = positions[:, forearm] - positions[:, arm], positions[:, hand] - positions[:, forearm]
+    cos = (upper * lower).sum(-1) / (np.linalg.norm(upper, axis=-1) * np.linalg.norm(lower, axis=-1))
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+@pytest.mark.parametrize(
+    "bvh, expected_map", [("cmu_mocap/13_29.bvh", "paper"), ("reactidle/002_genuine.bvh", "reactidle")]
+)
+def test_generate_onto_the_shipped_bvh_characters(tmp_path, capsys, bvh, expected_map):
+    """The shipped model's motion on the CMU mocap skeleton (its own units, Hips-LowerBack-Spine) and on
+    ReActIdle's (metres, Blender names, hands at the forearms' End Sites): the file keeps the template's
+    hierarchy, its mapped joints reach the carried-over positions within the IK error printed, the elbows
+    bend as generated (every skeleton here has straight arms at rest, so the arms' turns carry over as they
+    are), and the joints with nothing generated below them stay at rest."""
+    import yaml
+    from conftest import REAL_DATA, REPO_ROOT
+    from test_export import nodes_at_rest, rotation_columns
+
+    from gesture_lit.checkpoint import load_run
+    from gesture_lit.export import retarget_positions
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+    from gesture_lit.skeleton import map_joints, skeleton_from_data
+
+    path = REAL_DATA / bvh
+    if not path.is_file():
+        pytest.skip(f"the real BVH files are not here ({path})")
+    wav, out = tone_wav(tmp_path / "speech.wav"), tmp_path / "out"
+    common = [f"ckpt={SHIPPED_CHECKPOINT}", f"audio={wav}", "samples=1", "video=false", f"template={path}"]
+    assert main([*common, f"out={out}", "skeleton=auto"]) == 0
+    (report,) = [line for line in capsys.readouterr().out.splitlines() if "IK position error" in line]
+    assert f"on {path} (skeleton map {expected_map}); IK position error max" in report
+    ik_error = float(re.search(r"error max ([\d.e+-]+) file units", report).group(1))
+
+    generated = np.load(out / "speech_sample0.npy").astype(np.float64)
+    template = load_bvh(path)
+    reread = load_bvh(out / "speech_sample0.bvh")
+    assert reread.joint_names == template.joint_names and reread.n_frames == len(generated)
+    maps = yaml.safe_load((REPO_ROOT / "conf" / "skeletons.yaml").read_text())
+    names = list(map_joints(maps[expected_map]))
+    _, config, _, stored = load_run(SHIPPED_CHECKPOINT)
+    wanted = retarget_positions(
+        generated, skeleton_from_data(stored), config["data"]["joints"], template, names
+    )
+    reached = reread.positions(translation_channels=False)[:, reread.index(names)]
+    error = np.linalg.norm(reached - wanted.reshape(reached.shape), axis=-1)
+    assert error.max() <= ik_error * 1.01 + 1e-6
+    arm_length = np.linalg.norm(np.diff(reached[0, 5:8], axis=0), axis=-1).sum()
+    assert ik_error < 0.05 * arm_length  # the bones the model generates are near the training skeleton's
+
+    generated = generated.reshape(len(generated), 11, 3)
+    for arm in (5, 8):  # LeftArm, RightArm, each then ForeArm and Hand
+        difference = np.abs(
+            elbow_angles(reached, arm, arm + 1, arm + 2) - elbow_angles(generated, arm, arm + 1, arm + 2)
+        )
+        assert difference.mean() < 3.0, difference.mean()
+    at_rest = nodes_at_rest(reread, names)
+    assert len(at_rest) >= 4  # legs (and fingers)
+    assert np.all(reread.motion[:, rotation_columns(reread, at_rest)] == 0.0)
+
+
+def test_skeleton_without_a_template_or_a_template_without_the_joints_is_one_line(tmp_path, capsys):
+    from conftest import REAL_DATA
+
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    wav = tone_wav(tmp_path / "speech.wav")
+    common = [
+        f"ckpt={SHIPPED_CHECKPOINT}",
+        f"audio={wav}",
+        "samples=1",
+        "video=false",
+        f"out={tmp_path / 'o'}",
+    ]
+    assert main([*common, "skeleton=auto"]) == 2
+    assert "skeleton=auto maps the joints of another character: give template=<bvh> too" in one_line_error(
+        capsys
+    )
+    other = REAL_DATA / "reactidle" / "002_genuine.bvh"
+    if not other.is_file():
+        pytest.skip(f"the real BVH files are not here ({other})")
+    assert main([*common, f"template={other}"]) == 2
+    line = one_line_error(capsys)
+    assert f"template={other} has no node Spine, " in line and "give skeleton=<map>|auto" in line
+    assert main([*common, f"template={other}", "skeleton=zeggs_beat"]) == 2
+    line = one_line_error(capsys)
+    assert f"{other}: skeleton map 'zeggs_beat', lacks Spine -> Spine (closest: spine" in line
+    assert "data.joints" not in line
+    assert main([*common, f"template={other}", "skeleton=mine"]) == 2
+    assert "skeleton='mine' is not a skeleton map; known: auto, paper" in one_line_error(capsys)
+    assert not (tmp_path / "o").exists()
