@@ -2,25 +2,30 @@
 
     python generate.py [ckpt=<run folder or .ckpt>] audio=<wav or folder of wavs> [noise=variating]
                        [noise.F=40] [seed=0] [samples=3] [out=<folder>] [which=last|best] [template=<bvh>]
-                       [video=true]
+                       [skeleton=<map>|auto] [video=true] [coverage_warning=0.02]
     python generate.py --help                               # every setting, with its value
     python generate.py -m audio=a.wav,b.wav seed=0,1        # a multirun: each job in its own folder
 
 For each of `samples` noise seeds (seed, seed + 1, ...) it writes `<wav name>_sample<k>.npy` (T x 33 poses,
-file units, 20 fps), `.bvh` (the full skeleton, by inverse kinematics, see `gesture_lit.export`) and, with
+file units, 20 fps), `.bvh` (the full skeleton, by inverse kinematics, see `gesture_lit.export`; with
+`skeleton`, another character's, `template`, its motion carried over onto its bones) and, with
 video=true, `.mp4` (stick figure with the speech as sound track; the default where the optional `video`
 extra, imageio-ffmpeg, is installed, and said so where it is not). Without `ckpt` it takes the most recent run
 under outputs/, or, where there is none, the model shipped inside the package (`gesture_lit/pretrained/`).
 Features are extracted with the training run's settings and scaled with its scalers, both read from the
-checkpoint, which is data: loading it runs no code from it (see `gesture_lit.checkpoint`). Exit status and
-error reports: see `gesture_lit.command`.
+checkpoint, which is data: loading it runs no code from it (see `gesture_lit.checkpoint`). Where more than
+`coverage_warning` (2 %) of a feature's frames lie outside the range of the model's training speech, one
+warning line per WAV names the features and fractions (see `gesture_lit.coverage`). Exit status and error
+reports: see `gesture_lit.command`.
 """
 
 from __future__ import annotations
 
 import sys
 import zlib
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
@@ -28,6 +33,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.checks import check_integer
 from gesture_lit.command import command_app, in_multirun, run_app
+from gesture_lit.coverage import coverage_warning
 from gesture_lit.data.features import load_sound, mfcc_from_sound, prosody_from_sound
 
 
@@ -84,8 +90,9 @@ def reused_model(run: Path) -> Path | None:
     return stored
 
 
-def speech_batch(wav: Path, config: dict, scalers: dict) -> dict:
-    """The speech of a WAV file as a one-sequence batch, with the run's features and scaling."""
+def speech_features(wav: Path, config: dict) -> dict[str, np.ndarray]:
+    """The speech of a WAV file as the run's features in their own units (before scaling): "speech" (T, 6),
+    the prosodic features (`PROSODY_COLUMNS`), and "mfcc" (T, n_mfcc), both cut to the same T frames."""
     data = config["data"]
     sound = load_sound(wav)
     prosody = prosody_from_sound(sound, fps=data["fps"], name=str(wav))
@@ -93,8 +100,17 @@ def speech_batch(wav: Path, config: dict, scalers: dict) -> dict:
     n = min(len(prosody), len(mfcc))
     if n < 2:
         raise GenerateError(f"{wav}: too short to generate motion ({n} frames)")
-    prosody = scalers["speech"].transform(prosody[:n])
-    mfcc = scalers["mfcc"].transform(mfcc[:n])
+    return {"speech": prosody[:n], "mfcc": mfcc[:n]}
+
+
+def speech_batch(wav: Path, config: dict, scalers: dict, features: dict | None = None) -> dict:
+    """The speech of a WAV file as a one-sequence batch, with the run's features (`speech_features`, or
+    `features` where they are already extracted) and scaling."""
+    if features is None:
+        features = speech_features(wav, config)
+    n = len(features["speech"])
+    prosody = scalers["speech"].transform(features["speech"])
+    mfcc = scalers["mfcc"].transform(features["mfcc"])
     pose_dim = len(scalers["motion"].data_min)
     return {
         "speech": torch.from_numpy(np.asarray(prosody, np.float32))[None],
@@ -146,6 +162,63 @@ def template_skeleton(template: str | None, skeleton: dict | None):
             "the checkpoint stores no skeleton (an older gesture-lit run): give template=<bvh>"
         )
     return skeleton_from_data(skeleton)
+
+
+class ExportTarget(NamedTuple):
+    """Where the samples' BVH files go: the skeleton, and how the model's joints reach it."""
+
+    template: Any  # the Bvh the samples are exported onto
+    joints: list[str]  # its nodes that play the model's joints, in the pose's order
+    skeleton_map: str | None  # the map of conf/skeletons.yaml that named them; None: the model's own names
+    retarget: Callable[[np.ndarray], np.ndarray] | None  # positions onto the template; None: as generated
+
+
+def export_target(
+    template: str | None, skeleton: str | None, skeleton_maps: Mapping, stored: dict | None, joints: list[str]
+) -> ExportTarget:
+    """The skeleton the samples are exported onto, from the `template` and `skeleton` settings.
+
+    skeleton None: the template (or the checkpoint's stored skeleton) must have the model's joints, `joints`,
+    and gets the positions as generated (the training character). skeleton a map name of `skeleton_maps` or
+    auto (`choose_skeleton` on the template's nodes): another character; its nodes of that map play the
+    paper's joints and the positions are carried over onto its bones (`retarget_positions`) from the
+    checkpoint's stored training skeleton. GenerateError names the file and joints where they do not fit."""
+    from gesture_lit.export import retarget_positions
+    from gesture_lit.skeleton import UPPER_BODY_JOINTS, choose_skeleton, skeleton_from_data
+
+    bvh = template_skeleton(template, stored)
+    if skeleton is None:
+        missing = [name for name in joints if name not in set(bvh.joint_names)]
+        if missing:
+            raise GenerateError(
+                f"template={template} has no node {', '.join(missing)} (the model's joints): for another "
+                "character give skeleton=<map>|auto (the maps of conf/skeletons.yaml)"
+            )
+        return ExportTarget(bvh, list(joints), None, None)
+    if template is None:
+        raise GenerateError(
+            f"skeleton={skeleton} maps the joints of another character: give template=<bvh> too"
+        )
+    if stored is None:
+        raise GenerateError(
+            "the checkpoint stores no training skeleton (an older gesture-lit run): its motion cannot be carried "
+            "onto another skeleton"
+        )
+    if len(joints) != len(UPPER_BODY_JOINTS):
+        raise GenerateError(
+            f"skeleton={skeleton} maps the paper's {len(UPPER_BODY_JOINTS)} joints; the model generates "
+            f"{len(joints)} ({', '.join(joints)})"
+        )
+    maps = OmegaConf.to_container(skeleton_maps) if isinstance(skeleton_maps, DictConfig) else skeleton_maps
+    try:
+        name, names = choose_skeleton(bvh.joint_names, str(skeleton), maps or {}, str(template), "skeleton")
+    except ValueError as error:
+        raise GenerateError(str(error)) from None
+    source = skeleton_from_data(stored)
+    names = list(names)
+    return ExportTarget(
+        bvh, names, name, lambda motion: retarget_positions(motion, source, joints, bvh, names)
+    )
 
 
 def want_video(value: object) -> bool:
@@ -222,6 +295,15 @@ def noise_settings(cfg: DictConfig) -> tuple[str | None, int | None, float | Non
     return kind, F, p_repeat
 
 
+def coverage_limit(value: object) -> float | None:
+    """The `coverage_warning` setting: a fraction from 0 to 1, or None (no check)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
+        raise GenerateError(f"coverage_warning must be a fraction from 0 to 1 (or null), got {value!r}")
+    return float(value)
+
+
 def run(cfg: DictConfig) -> list[Path]:
     """Generate for the settings of conf/generate.yaml; returns the files written (nothing is left behind
     where it fails)."""
@@ -232,6 +314,7 @@ def run(cfg: DictConfig) -> list[Path]:
     seed = check_integer(cfg.seed, "seed", None, error=GenerateError)
     samples = check_integer(cfg.samples, "samples", 1, error=GenerateError)
     video = want_video(cfg.video)
+    limit = coverage_limit(cfg.get("coverage_warning"))
     # checked before any work is done, made once there is output
     outs = [output_folder(cfg.out, wav, Path(cfg.paths.log_dir)) for wav in wavs]
     checkpoint = find_checkpoint(cfg.ckpt, Path(str(cfg.outputs)), str(cfg.which))
@@ -249,14 +332,22 @@ def run(cfg: DictConfig) -> list[Path]:
             f"no noise: {' '.join(noise_options)} has no effect and every sample is the same",
             file=sys.stderr,
         )
+    joints = list(config["data"]["joints"])
+    target = export_target(cfg.template, cfg.get("skeleton"), cfg.get("skeleton_maps"), skeleton, joints)
     seeds = list(range(seed, seed + samples))
-    motions = [generate_samples(model, speech_batch(wav, config, scalers), seeds, scalers) for wav in wavs]
+    key = getattr(model, "speech_feature", "speech")  # the features the model reads
+    motions = []
+    for wav in wavs:
+        features = speech_features(wav, config)
+        warning = coverage_warning(wav, features[key], scalers[key], key, limit)
+        if warning is not None:
+            print(warning, file=sys.stderr)
+        motions.append(generate_samples(model, speech_batch(wav, config, scalers, features), seeds, scalers))
 
     from gesture_lit.export import export_bvh
 
-    template = template_skeleton(cfg.template, skeleton)
     fps = float(config["data"]["fps"])
-    joints = list(config["data"]["joints"])
+    onto = "" if target.skeleton_map is None else f" on {cfg.template} (skeleton map {target.skeleton_map})"
     written: list[Path] = []
     reports: list[str] = []
     try:
@@ -267,9 +358,13 @@ def run(cfg: DictConfig) -> list[Path]:
                 written.append(stem.with_suffix(".npy"))
                 np.save(written[-1], motion.astype(np.float32))
                 written.append(stem.with_suffix(".bvh"))
-                error = export_bvh(written[-1], motion, template, joint_names=joints, fps=fps)
+                positions = motion if target.retarget is None else target.retarget(motion)
+                error = export_bvh(
+                    written[-1], positions, target.template, joint_names=target.joints, fps=fps
+                )
                 reports.append(
-                    f"{stem}.bvh: {len(motion)} frames; IK position error max {error['max_error']:.3g} file units"
+                    f"{stem}.bvh: {len(motion)} frames{onto}; IK position error max {error['max_error']:.3g} "
+                    "file units"
                 )
                 if video:
                     from gesture_lit.render import render_video

@@ -39,6 +39,13 @@ def tone_wav(path, seconds=2.0, rate=16000):
     t = np.arange(int(seconds * rate)) / rate
     f0 = 140 + 40 * np.sin(2 * np.pi * 0.7 * t)
     signal = 0.3 * np.sin(2 * np.pi * np.cumsum(f0) / rate) * (0.6 + 0.4 * np.sin(2 * np.pi * 3 * t) ** 2)
+    # faded in and out over 0.2 s, as speech starts: a tone that starts at full level makes the first frame's
+    # energy rise steeper than any of the embedded corpus's, and generate would warn about it
+    signal *= np.clip(np.minimum(t, t[-1] - t) / 0.2, 0.0, 1.0)
+    return write_wav(path, signal, rate)
+
+
+def write_wav(path, signal, rate=16000):
     with wave.open(str(path), "wb") as w:
         w.setnchannels(1)
         w.setsampwidth(2)
@@ -199,7 +206,8 @@ def deterministic_checkpoint(tmp_path):
 
 def test_noise_settings_for_a_deterministic_model_are_warned_about(tmp_path, capsys):
     checkpoint, wav = deterministic_checkpoint(tmp_path), tone_wav(tmp_path / "speech.wav")
-    common = [f"ckpt={checkpoint}", f"audio={wav}", "samples=1", "video=false"]
+    # the baseline reads MFCCs, and the tone's lie outside the corpus's: that warning is not this test's
+    common = [f"ckpt={checkpoint}", f"audio={wav}", "samples=1", "video=false", "coverage_warning=null"]
     assert main([*common, f"out={tmp_path / 'a'}"]) == 0
     assert "warning" not in capsys.readouterr().err
     assert main([*common, f"out={tmp_path / 'b'}", "noise=variating", "noise.F=40"]) == 0
@@ -269,6 +277,7 @@ def test_help_exits_0_and_lists_every_setting():
     assert result.returncode == 0, result.stderr
     listed = {line.split(":")[0] for line in result.stdout.splitlines() if re.match(r"\w+:", line)}
     settings = {"ckpt", "which", "outputs", "audio", "noise", "seed", "samples", "out", "template", "video"}
+    settings |= {"coverage_warning", "skeleton", "skeleton_maps"}
     assert settings <= listed, result.stdout
     assert "noise=repeat | variating" in result.stdout
 
@@ -350,3 +359,200 @@ def test_each_speech_file_gets_a_noise_draw_of_its_own(tmp_path, capsys):
     assert main([*common, f"audio={folder / 'a.wav'}", f"out={tmp_path / 'again'}"]) == 0
     np.testing.assert_array_equal(np.load(tmp_path / "again" / "a_sample0.npy"), a)
     capsys.readouterr()
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Speech outside the model's training range (issue 16, item 6)
+
+
+def test_outside_range_fractions_counts_the_frames_beyond_either_bound_per_column():
+    from gesture_lit.coverage import outside_range_fractions
+
+    frames = np.array([[0.0, 5.0], [1.0, 5.0], [2.0, 5.0], [3.0, 9.0]])
+    fractions = outside_range_fractions(frames, low=[0.0, 6.0], high=[2.0, 6.0])
+    np.testing.assert_allclose(fractions, [0.25, 1.0])  # a bound itself is inside; 3 > 2 is out
+    np.testing.assert_array_equal(outside_range_fractions(np.zeros((0, 2)), [0, 0], [1, 1]), [0.0, 0.0])
+    with pytest.raises(ValueError, match="do not fit"):
+        outside_range_fractions(frames, low=[0.0], high=[1.0])
+
+
+def test_coverage_warning_names_each_feature_over_the_limit():
+    from gesture_lit.coverage import coverage_warning
+    from gesture_lit.data.datamodule import MinMaxScaler
+
+    scaler = MinMaxScaler(np.zeros(6), np.ones(6))
+    frames = np.full((50, 6), 0.5)
+    frames[:14, 3] = 1.5  # f0: 28 % of the frames
+    frames[:1, 4] = -1.0  # d_f0: 2 %, not more than the limit
+    line = coverage_warning("a.wav", frames, scaler, "speech", 0.02)
+    assert line == (
+        "generate: warning: a.wav: speech outside the model's training range (more than 2 % of a feature's "
+        "frames, coverage_warning=0.02): f0 28.0 % of frames; the motion may be still or odd"
+    )
+    assert coverage_warning("a.wav", frames, scaler, "speech", 0.5) is None
+    assert coverage_warning("a.wav", frames, scaler, "speech", None) is None
+
+
+def test_a_pure_high_tone_is_warned_about_naming_f0(tmp_path, capsys):
+    """A 500 Hz tone: f0 log(501) - 4 = 2.2 against the embedded corpus's highest 1.40 (220 Hz)."""
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    t = np.arange(32000) / 16000
+    wav = write_wav(tmp_path / "whistle.wav", 0.3 * np.sin(2 * np.pi * 500 * t) * np.clip(t / 0.2, 0, 1))
+    common = [f"ckpt={SHIPPED_CHECKPOINT}", f"audio={wav}", "samples=1", "video=false"]
+    assert main([*common, f"out={tmp_path / 'out'}"]) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "training range" in line]
+    assert len(warnings) == 1, warnings
+    assert warnings[0].startswith(f"generate: warning: {wav}: speech outside the model's training range")
+    assert re.search(r"\bf0 (\d+\.\d) % of frames", warnings[0])
+    assert float(re.search(r"\bf0 (\d+\.\d) %", warnings[0]).group(1)) > 50
+    assert main([*common, f"out={tmp_path / 'quiet'}", "coverage_warning=null"]) == 0
+    assert "training range" not in capsys.readouterr().err
+    assert main([*common, f"out={tmp_path / 'bad'}", "coverage_warning=2"]) == 2
+    assert "coverage_warning must be a fraction from 0 to 1" in capsys.readouterr().err
+
+
+def test_speech_inside_the_training_range_gives_no_warning(tmp_path, capsys):
+    """The test tone lies inside the shipped model's range; and any WAV is inside the range of its own
+    features (the check against a scaler fitted on them)."""
+    from gesture_lit.coverage import coverage_warning
+    from gesture_lit.data.datamodule import MinMaxScaler
+    from gesture_lit.generate import speech_features
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    wav = tone_wav(tmp_path / "speech.wav")
+    assert (
+        main([f"ckpt={SHIPPED_CHECKPOINT}", f"audio={wav}", "samples=1", "video=false", f"out={tmp_path}"])
+        == 0
+    )
+    assert "warning" not in capsys.readouterr().err
+    frames = speech_features(wav, {"data": {"fps": 20.0, "n_mfcc": 26}})["speech"]
+    assert coverage_warning(wav, frames, MinMaxScaler().fit(frames), "speech", 0.0) is None
+
+
+# The figures the README gives for the shipped model on the CMU ARCTIC recordings (% of frames outside).
+ARCTIC_OUTSIDE = {
+    "arctic_a0007": {"energy": 0.0, "d_energy": 0.0, "dd_energy": 0.0, "f0": 0.0, "d_f0": 3.8, "dd_f0": 0.0},
+    "arctic_a0009": {"energy": 4.9, "d_energy": 0.0, "dd_energy": 0.0, "f0": 6.6, "d_f0": 9.8, "dd_f0": 1.6},
+}
+
+
+def test_the_coverage_command_gives_the_readme_figures_on_the_cmu_arctic_recordings(capsys):
+    from conftest import REAL_DATA
+
+    from gesture_lit.coverage import main as coverage_main
+    from gesture_lit.coverage import measure
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    folder = REAL_DATA / "cmu_arctic"
+    if not folder.is_dir():
+        pytest.skip(f"the real recordings are not here ({folder})")
+    wavs = sorted(folder.glob("*.wav"))
+    rows = measure(wavs, SHIPPED_CHECKPOINT)
+    measured = {
+        wav.stem: {k: round(100 * v, 1) for k, v in row.outside.items()} for wav, row in zip(wavs, rows)
+    }
+    assert measured == ARCTIC_OUTSIDE
+    assert coverage_main([str(folder)]) == 0
+    out = capsys.readouterr().out
+    assert "all 2 recordings (140 frames): energy 2.1 % (1 %)" in out and "d_f0 6.4 % (27 %)" in out
+    assert coverage_main([str(folder / "missing.wav")]) == 2
+    assert "missing.wav" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Onto another character's skeleton (template=<bvh> skeleton=<map>|auto; issue 16, item 5)
+
+
+def elbow_angles(positions, arm, forearm, hand):
+    """(T,) degrees between the upper arm and the forearm; positions (T, J, 3)."""
+    upper, lower = positions[:, forearm] - positions[:, arm], positions[:, hand] - positions[:, forearm]
+    cos = (upper * lower).sum(-1) / (np.linalg.norm(upper, axis=-1) * np.linalg.norm(lower, axis=-1))
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+@pytest.mark.parametrize(
+    "bvh, expected_map", [("cmu_mocap/13_29.bvh", "paper"), ("reactidle/002_genuine.bvh", "reactidle")]
+)
+def test_generate_onto_the_shipped_bvh_characters(tmp_path, capsys, bvh, expected_map):
+    """The shipped model's motion on the CMU mocap skeleton (its own units, Hips-LowerBack-Spine) and on
+    ReActIdle's (metres, Blender names, hands at the forearms' End Sites): the file keeps the template's
+    hierarchy, its mapped joints reach the carried-over positions within the IK error printed, the elbows
+    bend as generated (every skeleton here has straight arms at rest, so the arms' turns carry over as they
+    are), and the joints with nothing generated below them stay at rest."""
+    import yaml
+    from conftest import REAL_DATA, REPO_ROOT
+    from test_export import nodes_at_rest, rotation_columns
+
+    from gesture_lit.checkpoint import load_run
+    from gesture_lit.export import retarget_positions
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+    from gesture_lit.skeleton import map_joints, skeleton_from_data
+
+    path = REAL_DATA / bvh
+    if not path.is_file():
+        pytest.skip(f"the real BVH files are not here ({path})")
+    wav, out = tone_wav(tmp_path / "speech.wav"), tmp_path / "out"
+    common = [f"ckpt={SHIPPED_CHECKPOINT}", f"audio={wav}", "samples=1", "video=false", f"template={path}"]
+    assert main([*common, f"out={out}", "skeleton=auto"]) == 0
+    (report,) = [line for line in capsys.readouterr().out.splitlines() if "IK position error" in line]
+    assert f"on {path} (skeleton map {expected_map}); IK position error max" in report
+    ik_error = float(re.search(r"error max ([\d.e+-]+) file units", report).group(1))
+
+    generated = np.load(out / "speech_sample0.npy").astype(np.float64)
+    template = load_bvh(path)
+    reread = load_bvh(out / "speech_sample0.bvh")
+    assert reread.joint_names == template.joint_names and reread.n_frames == len(generated)
+    maps = yaml.safe_load((REPO_ROOT / "conf" / "skeletons.yaml").read_text())
+    names = list(map_joints(maps[expected_map]))
+    _, config, _, stored = load_run(SHIPPED_CHECKPOINT)
+    wanted = retarget_positions(
+        generated, skeleton_from_data(stored), config["data"]["joints"], template, names
+    )
+    reached = reread.positions(translation_channels=False)[:, reread.index(names)]
+    error = np.linalg.norm(reached - wanted.reshape(reached.shape), axis=-1)
+    assert error.max() <= ik_error * 1.01 + 1e-6
+    arm_length = np.linalg.norm(np.diff(reached[0, 5:8], axis=0), axis=-1).sum()
+    assert ik_error < 0.05 * arm_length  # the bones the model generates are near the training skeleton's
+
+    generated = generated.reshape(len(generated), 11, 3)
+    for arm in (5, 8):  # LeftArm, RightArm, each then ForeArm and Hand
+        difference = np.abs(
+            elbow_angles(reached, arm, arm + 1, arm + 2) - elbow_angles(generated, arm, arm + 1, arm + 2)
+        )
+        assert difference.mean() < 3.0, difference.mean()
+    at_rest = nodes_at_rest(reread, names)
+    assert len(at_rest) >= 4  # legs (and fingers)
+    assert np.all(reread.motion[:, rotation_columns(reread, at_rest)] == 0.0)
+
+
+def test_skeleton_without_a_template_or_a_template_without_the_joints_is_one_line(tmp_path, capsys):
+    from conftest import REAL_DATA
+
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    wav = tone_wav(tmp_path / "speech.wav")
+    common = [
+        f"ckpt={SHIPPED_CHECKPOINT}",
+        f"audio={wav}",
+        "samples=1",
+        "video=false",
+        f"out={tmp_path / 'o'}",
+    ]
+    assert main([*common, "skeleton=auto"]) == 2
+    assert "skeleton=auto maps the joints of another character: give template=<bvh> too" in one_line_error(
+        capsys
+    )
+    other = REAL_DATA / "reactidle" / "002_genuine.bvh"
+    if not other.is_file():
+        pytest.skip(f"the real BVH files are not here ({other})")
+    assert main([*common, f"template={other}"]) == 2
+    line = one_line_error(capsys)
+    assert f"template={other} has no node Spine, " in line and "give skeleton=<map>|auto" in line
+    assert main([*common, f"template={other}", "skeleton=zeggs_beat"]) == 2
+    line = one_line_error(capsys)
+    assert f"{other}: skeleton map 'zeggs_beat', lacks Spine -> Spine (closest: spine" in line
+    assert "data.joints" not in line
+    assert main([*common, f"template={other}", "skeleton=mine"]) == 2
+    assert "skeleton='mine' is not a skeleton map; known: auto, paper" in one_line_error(capsys)
+    assert not (tmp_path / "o").exists()
