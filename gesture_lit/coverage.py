@@ -6,12 +6,12 @@ features (`MinMaxScaler`, in the checkpoint) holds that range, the min and max o
 feature's frames lie outside it (`coverage_warning`). From the command line, the fractions per recording and
 feature against a checkpoint (default: the shipped model):
 
-    python -m gesture_lit.coverage <wav or folder of wavs> ... [--ckpt <run folder or .ckpt>]
+    python -m gesture_lit.coverage audio=<wav or folder of wavs> [ckpt=<run folder or .ckpt>]
+    python -m gesture_lit.coverage --help
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 from typing import NamedTuple
@@ -106,23 +106,23 @@ def pooled(rows: list[Coverage]) -> Coverage:
     return Coverage(total, outside, {name: max(row.beyond[name] for row in rows) for name in names})
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m gesture_lit.coverage", description=__doc__.split("\n")[0]
-    )
-    parser.add_argument("audio", nargs="+", type=Path, help="WAV files or folders of them")
-    parser.add_argument("--ckpt", default=None, help="run folder or .ckpt (default: the shipped model)")
-    args = parser.parse_args(argv)
+def coverage_command(cfg) -> list[Path]:
+    """Print the coverage of `cfg.audio`'s recordings against `cfg.ckpt`'s training range (conf/coverage.yaml);
+    writes nothing."""
+    from omegaconf import OmegaConf
+
     from gesture_lit.generate import GenerateError, find_checkpoint, speech_files
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
 
-    try:
-        wavs = [wav for audio in args.audio for wav in speech_files(audio)]
-        checkpoint = SHIPPED_CHECKPOINT if args.ckpt is None else find_checkpoint(args.ckpt, Path("outputs"))
-        rows = measure(wavs, checkpoint)
-    except (GenerateError, OSError, ValueError) as error:
-        print(f"coverage: {error}", file=sys.stderr)
-        return 2
+    if OmegaConf.is_missing(cfg, "audio"):
+        raise GenerateError("audio=<wav file or folder> is required")
+    wavs = speech_files(cfg.audio)
+    checkpoint = (
+        SHIPPED_CHECKPOINT
+        if cfg.ckpt is None
+        else find_checkpoint(str(cfg.ckpt), Path(str(cfg.outputs)), str(cfg.which))
+    )
+    rows = measure(wavs, checkpoint)
     print(
         f"% of frames outside the training range of {checkpoint} (in brackets: the farthest value past the "
         "range, in % of the range's width)"
@@ -135,7 +135,25 @@ def main(argv: list[str] | None = None) -> int:
             f"{name} {100 * row.outside[name]:.1f} % ({100 * row.beyond[name]:.0f} %)" for name in row.outside
         )
         print(f"{label} ({row.frames} frames): {cells}")
-    return 0
+    return []
+
+
+def _app():
+    from gesture_lit.command import command_app
+    from gesture_lit.generate import GenerateError
+
+    # Bad input (a missing or unreadable WAV, a checkpoint that is not one): one line, exit status 2.
+    return command_app(
+        "coverage", coverage_command, (GenerateError, OSError, ValueError), 2, "nothing written"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m gesture_lit.coverage audio=<wav or folder> [ckpt=<run or .ckpt>]`: a Hydra app on
+    conf/coverage.yaml (`--help` lists every setting)."""
+    from gesture_lit.command import run_app
+
+    return run_app(_app(), argv)
 
 
 if __name__ == "__main__":

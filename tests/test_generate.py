@@ -3,6 +3,7 @@ its Hydra command line (--help, multirun, a folder of WAVs)."""
 
 import re
 import subprocess
+import sys
 import wave
 
 import numpy as np
@@ -453,11 +454,20 @@ def test_the_coverage_command_gives_the_readme_figures_on_the_cmu_arctic_recordi
         wav.stem: {k: round(100 * v, 1) for k, v in row.outside.items()} for wav, row in zip(wavs, rows)
     }
     assert measured == ARCTIC_OUTSIDE
-    assert coverage_main([str(folder)]) == 0
+    assert coverage_main([f"audio={folder}"]) == 0
     out = capsys.readouterr().out
     assert "all 2 recordings (140 frames): energy 2.1 % (1 %)" in out and "d_f0 6.4 % (27 %)" in out
-    assert coverage_main([str(folder / "missing.wav")]) == 2
-    assert "missing.wav" in capsys.readouterr().err
+    assert coverage_main([f"audio={folder / 'missing.wav'}"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("coverage: ") and "missing.wav" in err[0]
+
+
+def test_the_coverage_command_is_a_hydra_app_with_help():
+    result = subprocess.run(
+        [sys.executable, "-m", "gesture_lit.coverage", "--help"], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 0, result.stderr
+    assert "audio: ???" in result.stdout and "ckpt: null" in result.stdout
 
 
 # ----------------------------------------------------------------------------------------------------------
