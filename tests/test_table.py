@@ -517,3 +517,23 @@ def test_a_failed_seed_is_left_out_of_the_paired_differences_and_said(tmp_path):
     markdown = format_markdown(table_rows(jobs), jobs)
     assert "Unrolled-CGAN* - CGAN* (KDE), seed 1: CGAN* failed (RuntimeError: boom)" in markdown
     assert "| Unrolled-CGAN* - CGAN* | KDE | +20 | 10 | 2 of 2 | 0: +10, 2: +30 |" in markdown
+
+
+def test_fgd_and_bc_are_paired_with_fgd_lower_is_better(tmp_path):
+    """The unrolled rows have the lower FGD (better) and the higher BC (better) in every seed."""
+    for seed in range(5):
+        for job, (row, override, fgd, bc) in enumerate(
+            [("Unrolled-CGAN*", "model=unrolled_cgan", 10.0 + seed, 0.7), ("CGAN*", "model=cgan", 30.0, 0.5)]
+        ):
+            metrics = metrics_for(row, -100.0, seed=seed)
+            metrics["test"]["gesture_metrics"] = {"fgd": fgd, "bc": bc + 0.01 * seed}
+            write_job(tmp_path, 2 * seed + job, [override, f"seed={seed}"], metrics)
+    jobs = collect_jobs(tmp_path)
+    found = {
+        d.measure: d
+        for d in table.paired_differences(jobs)
+        if (d.row, d.other) == ("Unrolled-CGAN*", "CGAN*")
+    }
+    assert found["FGD"].differences == [-20.0, -19.0, -18.0, -17.0, -16.0]
+    assert found["FGD"].verdict == "Unrolled-CGAN* better"
+    assert found["BC"].mean == pytest.approx(0.2) and found["BC"].verdict == "Unrolled-CGAN* better"

@@ -134,6 +134,9 @@ PAIRED_MEASURES = {
     "KDE, fixed bandwidth": (("test", "kde_fixed_bandwidth", "mean"), True),
     "phrase agreement": (("test", "motion", "speech_timing", "phrase_agreement"), True),
     "beat error (s)": (("test", "motion", "speech_timing", "beat_error_s"), False),
+    # the field's standard metrics (gesture_lit/eval/standard.py): FGD lower is better, BC higher
+    "FGD": (("test", "gesture_metrics", "fgd"), False),
+    "BC": (("test", "gesture_metrics", "bc"), True),
 }
 # A difference is called resolved when |mean| > RESOLVED_SE x its SE over seeds and at least
 # RESOLVED_AGREEMENT of the seeds agree in sign (4 of 5).
@@ -583,7 +586,7 @@ def format_paired_markdown(differences: list[PairedDifference]) -> str:
         "generation seeds; mean and SE over the training seeds (std / sqrt(n)); agree: seeds whose d_s has "
         f"the mean's sign. A difference is resolved when |mean| > {RESOLVED_SE:g} SE and at least "
         f"{RESOLVED_AGREEMENT:.0%} of the seeds agree (4 of 5); otherwise it is not resolved at this budget. "
-        "KDE and phrase agreement: higher is better; beat error: lower is better.",
+        "KDE, phrase agreement and BC: higher is better; beat error and FGD: lower is better.",
         "",
         "| row - other | measure | mean | SE | agree | per seed | verdict |",
         "| --- | --- | --- | --- | --- | --- | --- |",
