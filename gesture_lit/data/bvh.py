@@ -123,6 +123,15 @@ def _valid_frame_time(seconds: float) -> bool:
     return bool(np.isfinite(seconds) and seconds > 0 and np.isfinite(1.0 / seconds))
 
 
+def _frame_seconds(value: str) -> float | None:
+    """The seconds a 'Frame Time:' value gives, or None where it is not a valid one (`_valid_frame_time`)."""
+    try:
+        seconds = float(value)
+    except ValueError:
+        return None
+    return seconds if _valid_frame_time(seconds) else None
+
+
 # ----------------------------------------------------------------------------------------------------------
 # Reading
 
@@ -134,11 +143,8 @@ def read_frame_rate(path) -> float:
         for line in f:
             match = _FRAME_TIME_RE.match(line)
             if match:
-                try:
-                    seconds = float(match.group(1))
-                except ValueError:
-                    seconds = float("nan")
-                if not _valid_frame_time(seconds):
+                seconds = _frame_seconds(match.group(1))
+                if seconds is None:
                     raise ValueError(
                         f"{path}: 'Frame Time:' must be a positive number, found {match.group(1)!r}"
                     )
@@ -328,11 +334,8 @@ def _parse_motion(lines: list[str], motion_line: int, n_channels: int, path: str
     if match is None:
         where = i + 1 if i < len(lines) else frames_line + 1
         raise ValueError(f"{path}, line {where}: missing 'Frame Time:' after 'Frames:'")
-    try:
-        frame_time = float(match.group(1))
-    except ValueError:
-        frame_time = float("nan")
-    if not _valid_frame_time(frame_time):
+    frame_time = _frame_seconds(match.group(1))
+    if frame_time is None:
         raise ValueError(
             f"{path}, line {i + 1}: 'Frame Time:' must be a positive number of seconds, "
             f"found {match.group(1)!r}"
