@@ -86,13 +86,16 @@ def prepare_gesture_metrics(gesture_metrics, datamodule):
     return gesture_metrics
 
 
+def speech_energies(items) -> list[np.ndarray]:
+    """Each feature item's (T_i,) speech energy contour (the prosody's column 0), cut to its motion's length."""
+    return [item["speech"][: len(item["motion"]), 0].astype(np.float64) for item in items]
+
+
 def split_speech(datamodule, split: str) -> tuple[list[np.ndarray], list[np.ndarray] | None]:
     """Each utterance's (T_i,) speech energy contour (the prosody's column 0, cut to the motion's length) and,
     on the embedded corpus, its accent times (s; None for a real corpus): the speech side of beat
     consistency."""
-    energies = [
-        item["speech"][: len(item["motion"]), 0].astype(np.float64) for item in datamodule.features[split]
-    ]
+    energies = speech_energies(datamodule.features[split])
     plans = corpus_plans(datamodule.splits[split])
     accents = None if plans is None else [np.array(accent_times(plan)) for plan in plans]
     return energies, accents

@@ -35,7 +35,7 @@ import lightning as L
 import torch
 
 from gesture_lit.data.batches import length_mask
-from gesture_lit.eval.evaluate import sample_distances
+from gesture_lit.eval.evaluate import sample_distances, speech_energies
 from gesture_lit.eval.kde import kde_log_likelihood
 from gesture_lit.skeleton import bone_length_error
 
@@ -139,9 +139,8 @@ class GestureModule(L.LightningModule):
                 real.append(unscale(out["real"][k, :length].double()).numpy())
         if len(real) != len(features):  # not the dev split in file order: nothing to pair the speech with
             return {}
-        energies = [item["speech"][: len(item["motion"]), 0].astype("float64") for item in features]
         try:
-            scores = gesture_metrics.score({0: generated}, real, energies)
+            scores = gesture_metrics.score({0: generated}, real, speech_energies(features))
         except ValueError:  # e.g. dev utterances shorter than one FGD window
             return {}
         return {f"val/{key}": float(scores[key]) for key in ("fgd", "fgd_raw", "bc") if key in scores}
