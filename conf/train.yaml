@@ -87,6 +87,8 @@ reuse_trained: true
 # Resume a killed run: `resume=<its run folder>` continues from its checkpoints/last.ckpt (or give the file as
 # ckpt_path=...). Optimizer states, iteration counts, the RNG state and the batch stream are restored, so the
 # result matches an uninterrupted run (tests/test_reliability.py). The continued run writes to a new folder.
+# Without resume=, a run whose training settings match a killed training (the trained-model store's
+# training.json) continues that training by itself (README, "Reliability").
 resume: null
 ckpt_path: null
 

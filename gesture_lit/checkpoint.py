@@ -190,3 +190,43 @@ def write_generation_checkpoint(source: str | Path, target: str | Path) -> Path:
         torch.save(slim, handle)
     load_model(target)  # and so must the copy
     return target
+
+
+def _moved_path(value: Any, old: str, new: str) -> Any:
+    """A path string under folder `old` as the same name under `new` (other values unchanged)."""
+    if isinstance(value, str) and value and Path(value).parent == Path(old):
+        return str(Path(new) / Path(value).name)
+    return value
+
+
+def carry_checkpoints(last: str | Path, dirpath: str | Path) -> Path:
+    """Copy a run's training checkpoint `last` (and the `best.ckpt` beside it, if any) into the checkpoint
+    folder `dirpath` of the run that continues it; returns the copy of `last`, to resume from.
+
+    Lightning's ModelCheckpoint restores its best score only when the checkpoint names the folder it now
+    writes to; from another folder it starts the best anew, and the continued run would evaluate the best of
+    its own validations only (eval.checkpoint=best), not the best of the whole training. So the callbacks'
+    folder and file names in each copy are rewritten to `dirpath`. A checkpoint already in `dirpath` is left
+    as it is. Raises CheckpointError (naming the file) for one that does not load.
+    """
+    last, dirpath = Path(last), Path(dirpath)
+    if last.parent.resolve() == dirpath.resolve():
+        read_checkpoint(last)
+        return last
+    sources = [last] + [p for p in [last.parent / "best.ckpt"] if p.is_file() and p.name != last.name]
+    for source in sources:
+        state = read_checkpoint(source)
+        old = str(last.parent)
+        for key, callback in (state.get("callbacks") or {}).items():
+            if not (str(key).startswith("ModelCheckpoint") and isinstance(callback, dict)):
+                continue
+            old = str(callback.get("dirpath") or old)
+            callback["dirpath"] = str(dirpath)
+            for name in ("best_model_path", "last_model_path", "kth_best_model_path"):
+                callback[name] = _moved_path(callback.get(name), old, str(dirpath))
+            callback["best_k_models"] = {
+                _moved_path(k, old, str(dirpath)): v for k, v in (callback.get("best_k_models") or {}).items()
+            }
+        with atomic_open(dirpath / source.name, "wb") as handle:
+            torch.save(state, handle)
+    return dirpath / last.name

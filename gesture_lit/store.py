@@ -8,6 +8,12 @@ is held while an entry is looked up or trained, so parallel sweep jobs with one 
 (`python train.py -m noise.F=20,30,40` trains once and evaluates three times). A run that reused an entry
 records `"checkpoint_source": "reused <entry>"` in its metrics.json (`reused_store_checkpoint` reads it
 back); an entry that does not load is set aside and trained again.
+
+Nothing is lost when a training is killed: `training.json` in the entry names the run folder training it,
+and the next run with that signature (the same command again, e.g. a sweep rerun after a machine went down)
+continues from that folder's `checkpoints/last.ckpt` instead of starting over (`unfinished_training`),
+provided the checkpoint's own config has the same signature. Resumed training ends where an uninterrupted
+one would (README, "Reliability").
 """
 
 from __future__ import annotations
@@ -25,7 +31,7 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.atomic import copy_file_atomic, write_json_atomic
-from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, CheckpointError, load_run
+from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, CheckpointError, load_run, read_checkpoint
 from gesture_lit.skeleton import map_joints
 
 log = logging.getLogger(__name__)
@@ -162,15 +168,40 @@ def set_aside(store: Path) -> Path | None:
     return aside if moved else None
 
 
-def fit_or_reuse(cfg: DictConfig, output_dir: Path, fit: Callable[[], tuple]):
+def unfinished_training(store: Path, output_dir: Path) -> Path | None:
+    """The last.ckpt of a killed training of this store entry's signature, to continue (None if there is none).
+
+    The entry's training.json names the run folder that trained it last; its checkpoint counts only if it
+    loads and its stored config has the entry's signature (the folder may since hold another run)."""
+    try:
+        run = Path(json.loads((store / "training.json").read_text())["run"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    last = run / "checkpoints" / "last.ckpt"
+    if run.resolve() == output_dir.resolve() or not last.is_file():
+        return None
+    try:
+        config = read_checkpoint(last).get("config")
+        signature = training_signature(OmegaConf.create(config)) if isinstance(config, dict) else None
+    except (CheckpointError, ValueError) as error:
+        log.warning("trained-model store: the unfinished training's %s; training from the start", error)
+        return None
+    if signature != store.name:
+        log.warning("trained-model store: %s holds another training now; training from the start", last)
+        return None
+    return last
+
+
+def fit_or_reuse(cfg: DictConfig, output_dir: Path, fit: Callable[[Path | None], tuple]):
     """Train with `fit`, or load the model an earlier run trained with the same signature (`reuse_trained`).
 
-    fit: trains this run (no arguments) and returns (model, trainer, facts), having written the checkpoint
-        `output_dir/checkpoints/<facts["evaluated_checkpoint"]["file"]>`, which the store keeps.
+    fit: trains this run and returns (model, trainer, facts), having written the checkpoint
+        `output_dir/checkpoints/<facts["evaluated_checkpoint"]["file"]>`, which the store keeps. Its argument
+        is the checkpoint of a killed training of the same signature to continue from, or None.
     Returns (model, trainer or None, facts); the facts say where the weights came from.
     """
     if not reuse_allowed(cfg):
-        model, trainer, facts = fit()
+        model, trainer, facts = fit(None)
         return model, trainer, {**facts, "checkpoint_source": "trained"}
     store = store_entry(cfg)
     with file_lock(store.with_suffix(".lock")):
@@ -186,10 +217,15 @@ def fit_or_reuse(cfg: DictConfig, output_dir: Path, fit: Callable[[], tuple]):
             else:
                 log.info("reusing the model trained in %s (same training settings)", facts["trained_in"])
                 return model, None, {**facts, "checkpoint_source": f"{REUSED_PREFIX}{store}"}
-        model, trainer, facts = fit()
+        resume_from = unfinished_training(store, output_dir)
+        if resume_from is not None:
+            log.info("trained-model store: continuing the killed training in %s", resume_from.parents[1])
         store.mkdir(parents=True, exist_ok=True)
+        write_json_atomic(store / "training.json", {"run": str(output_dir)})
+        model, trainer, facts = fit(resume_from)
         copy_file_atomic(
             output_dir / "checkpoints" / facts["evaluated_checkpoint"]["file"], store / "model.ckpt"
         )
         write_json_atomic(done, facts)
+        (store / "training.json").unlink(missing_ok=True)  # finished: nothing to continue
     return model, trainer, {**facts, "checkpoint_source": "trained"}

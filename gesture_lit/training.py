@@ -23,7 +23,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.atomic import atomic_open, write_json_atomic
-from gesture_lit.checkpoint import read_checkpoint
+from gesture_lit.checkpoint import carry_checkpoints, read_checkpoint
 from gesture_lit.eval.evaluate import (
     evaluate_model,
     ground_truth_kde,
@@ -182,9 +182,14 @@ def resume_checkpoint(cfg: DictConfig) -> str | None:
     return str(path)
 
 
-def fit(cfg: DictConfig, datamodule, output_dir: Path, gesture_metrics=None):
+def fit(cfg: DictConfig, datamodule, output_dir: Path, gesture_metrics=None, resume_from: Path | None = None):
     """Train the configured model; returns (model, trainer, facts about the training). A prepared
     `gesture_metrics` (`gesture_lit.eval.standard.GestureMetrics`) is also logged at each dev validation.
+
+    The training continues a killed run's checkpoint when there is one: `resume_from` (the trained-model
+    store's unfinished training of this signature), else `resume=` / `ckpt_path=`. Its checkpoints (last
+    and best) are first carried into this run's folder (`carry_checkpoints`), so the best dev checkpoint of
+    the whole training is the one evaluated.
 
     On divergence (a non-finite loss) `divergence.on_nan=stop` ends the run failed; `rollback` restarts from
     the last good checkpoint with the learning rates times `divergence.lr_factor`, at most
@@ -194,7 +199,10 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path, gesture_metrics=None):
     policy = cfg.get("divergence") or {}
     lr_factor = float(policy.get("lr_factor", 0.5))
     rollbacks: list[str] = []
-    ckpt_path = resume_checkpoint(cfg)
+    source = resume_from or resume_checkpoint(cfg)
+    ckpt_path = str(carry_checkpoints(source, output_dir / "checkpoints")) if source else None
+    if source:
+        log.info("continuing the training of %s", source)
     last_good = output_dir / "checkpoints" / "last.ckpt"
     while True:
         model = build_model(cfg, datamodule)
@@ -244,6 +252,7 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path, gesture_metrics=None):
             k[len("val/") :]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")
         },
         "trained_in": str(output_dir),
+        "resumed_from": str(source) if source else None,
         "rollbacks": rollbacks,
     }
     return model, trainer, facts
@@ -320,7 +329,7 @@ def train(cfg: DictConfig) -> dict:
         instantiate(cfg.eval.gesture_metrics) if cfg.eval.get("gesture_metrics") else None, datamodule
     )
     model, trainer, facts = fit_or_reuse(
-        cfg, output_dir, lambda: fit(cfg, datamodule, output_dir, gesture_metrics)
+        cfg, output_dir, lambda resume_from: fit(cfg, datamodule, output_dir, gesture_metrics, resume_from)
     )
     if trainer is not None and not trainer.is_global_zero:  # data-parallel: one process evaluates and writes
         return {}

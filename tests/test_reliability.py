@@ -43,17 +43,37 @@ def generator_state(run_dir):
     return {k: v for k, v in state["state_dict"].items() if k.startswith("generator.")}, state["global_step"]
 
 
-@pytest.mark.slow
-def test_a_killed_run_resumed_matches_an_uninterrupted_one(tmp_path, shared_cache):
-    env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), OMP_NUM_THREADS="1")
-    whole, killed, resumed = tmp_path / "whole", tmp_path / "killed", tmp_path / "resumed"
-    done = subprocess.run(
-        train_command(whole, shared_cache), env=env, capture_output=True, text=True, timeout=600
-    )
-    assert done.returncode == 0, done.stderr[-2000:]
+def evaluated(run_dir):
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    return metrics["evaluated_checkpoint"]["iteration"], metrics["test"]["kde_mean"], metrics
 
+
+@pytest.mark.slow
+def test_a_killed_run_continued_matches_an_uninterrupted_one(tmp_path, shared_cache):
+    """Killed after its first checkpoint, a run continued by `resume=` and one continued by the trained-model
+    store (the same command run again) both end with the uninterrupted run's generator, and evaluate its
+    best dev checkpoint (eval.checkpoint=best: the best of the whole training, not of the continued part)."""
+    env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), OMP_NUM_THREADS="1")
+    whole, killed = tmp_path / "whole", tmp_path / "killed"
+    resumed, rerun = tmp_path / "resumed", tmp_path / "rerun"
+    best, store_on = "eval.checkpoint=best", "reuse_trained=true"
+
+    def run(run_dir, *extra):
+        done = subprocess.run(
+            train_command(run_dir, shared_cache, best, *extra),
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
+        assert done.returncode == 0, done.stderr[-2000:]
+
+    run(whole)
     process = subprocess.Popen(
-        train_command(killed, shared_cache), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+        train_command(killed, shared_cache, best, store_on),
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
     )
     checkpoint = killed / "checkpoints" / "last.ckpt"
     deadline = time.time() + 300
@@ -64,20 +84,58 @@ def test_a_killed_run_resumed_matches_an_uninterrupted_one(tmp_path, shared_cach
     assert not (killed / "metrics.json").exists(), "the run finished before it could be killed"
     _, step_at_kill = generator_state(killed)
 
-    again = subprocess.run(
-        train_command(resumed, shared_cache, f"resume={killed}"),
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert again.returncode == 0, again.stderr[-2000:]
+    run(resumed, f"resume={killed}")
+    run(rerun, store_on)  # the killed command again, in a new folder: the store continues the killed training
     expected, expected_step = generator_state(whole)
-    got, got_step = generator_state(resumed)
-    assert 0 < step_at_kill < got_step == expected_step
-    for name in expected:
-        torch.testing.assert_close(got[name], expected[name], rtol=0, atol=1e-6, msg=name)
-    assert json.loads((resumed / "metrics.json").read_text())["iterations"] == 30
+    expected_iteration, expected_kde, _ = evaluated(whole)
+    for continued in (resumed, rerun):
+        got, got_step = generator_state(continued)
+        assert 0 < step_at_kill < got_step == expected_step
+        for name in expected:
+            torch.testing.assert_close(got[name], expected[name], rtol=0, atol=1e-6, msg=name)
+        iteration, kde, metrics = evaluated(continued)
+        assert metrics["iterations"] == 30 and metrics["resumed_from"] == str(checkpoint)
+        assert iteration == expected_iteration and kde == pytest.approx(expected_kde, abs=1e-6)
+    assert evaluated(rerun)[2]["checkpoint_source"] == "trained"
+
+
+def test_carried_checkpoints_keep_the_best_score_for_the_folder_that_continues(tmp_path):
+    """Lightning restores a ModelCheckpoint's best score only from a checkpoint naming its own folder: the
+    carried copies name the new one, so a continued run does not forget the best of the killed part."""
+    from lightning.pytorch.callbacks import ModelCheckpoint
+
+    from gesture_lit.checkpoint import carry_checkpoints
+
+    old, new = tmp_path / "old" / "checkpoints", tmp_path / "new" / "checkpoints"
+    old.mkdir(parents=True)
+    key = "ModelCheckpoint{'monitor': 'val/kde'}"
+    for name in ("last", "best"):
+        state = {
+            "state_dict": {"w": torch.zeros(1)},
+            "callbacks": {
+                key: {
+                    "dirpath": str(old),
+                    "best_model_score": torch.tensor(-60.0),
+                    "best_model_path": str(old / "best.ckpt"),
+                    "best_k_models": {str(old / "best.ckpt"): torch.tensor(-60.0)},
+                    "kth_best_model_path": str(old / "best.ckpt"),
+                    "last_model_path": "",
+                }
+            },
+            "marker": name,
+        }
+        torch.save(state, old / f"{name}.ckpt")
+    continued = carry_checkpoints(old / "last.ckpt", new)
+    assert continued == new / "last.ckpt"
+    for name in ("last", "best"):
+        copy = torch.load(new / f"{name}.ckpt", weights_only=True)
+        assert copy["marker"] == name
+        callback = ModelCheckpoint(dirpath=str(new), monitor="val/kde", mode="max")
+        callback.load_state_dict(copy["callbacks"][key])
+        assert float(callback.best_model_score) == -60.0
+        assert callback.best_model_path == str(new / "best.ckpt")
+        assert list(callback.best_k_models) == [str(new / "best.ckpt")]
+    assert torch.load(old / "best.ckpt", weights_only=True)["callbacks"][key]["dirpath"] == str(old)
 
 
 def test_resume_from_a_folder_without_checkpoint_is_a_clear_error(tmp_path, shared_cache):
@@ -146,7 +204,7 @@ def test_a_store_entry_that_does_not_load_is_set_aside_and_trained_again(tmp_pat
 
     output_dir = tmp_path / "run"
 
-    def fake_fit():  # stands in for training: writes the run's last.ckpt
+    def fake_fit(resume_from):  # stands in for training: writes the run's last.ckpt
         trained.append(output_dir)
         (output_dir / "checkpoints").mkdir(parents=True)
         (output_dir / "checkpoints" / "last.ckpt").write_bytes(b"retrained")
