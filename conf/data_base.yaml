@@ -28,6 +28,7 @@ segment_min_pause_s: 0.5      # pauses: the shortest quiet stretch (s) that is c
 segment_silence_db: 25.0      # pauses: quiet = this many dB below the take's loud level (its 95th percentile)
 segment_length_s: 10.0        # fixed: the length (s) of each piece
 segment_min_utterance_s: 2.0  # pauses, fixed: a piece shorter than this (s) joins its neighbour
+segment_max_utterance_s: 15.0 # pauses: a longer piece (s) is cut at its quietest moment; null: no limit
 batch_size: 32              # m in Algorithm 1: random whole sequences per batch
 iterations_per_epoch: null  # iterations between epoch ends; null: one pass over the training set
 train_crop_frames: null     # training crop in frames (at fps): null trains on whole utterances (paper),

@@ -92,3 +92,25 @@ def test_train_py_trains_and_evaluates_on_two_long_takes(long_take_folder, tmp_p
     assert np.isfinite(metrics["test"]["kde_mean"]) and metrics["test"]["n_sequences"] == 3  # one take's 3
     segments = json.loads((metrics_path.parent / "segments.json").read_text())
     assert {s["split"] for s in segments} == {"train", "dev", "test"} and len(segments) == 6
+
+
+def test_speech_without_pauses_is_cut_at_its_quietest_moments_below_the_longest_length():
+    fps = 20
+    db = np.full(60 * fps, 70.0)  # a minute of speech without a pause
+    dips = [12 * fps, 26 * fps, 41 * fps]
+    for frame in dips:  # softer moments, far from the 25 dB below the loud level that a pause needs
+        db[frame - 3 : frame + 3] = 58.0
+    energy = energy_of(db)
+    assert pause_bounds(energy, fps, 0.5, 2.0, 25.0) == [(0, len(db))]  # no limit: one minute-long piece
+    bounds = pause_bounds(energy, fps, 0.5, 2.0, 25.0, max_utterance_s=15.0)
+    assert bounds[0][0] == 0 and bounds[-1][1] == len(db)
+    assert all(a[1] == b[0] for a, b in zip(bounds, bounds[1:]))
+    assert all(2 * fps <= end - start <= 15 * fps for start, end in bounds)
+    cuts = [end for _, end in bounds[:-1]]
+    assert all(any(abs(cut - dip) <= 2 for cut in cuts) for dip in dips)  # cut in every dip
+    assert len(cuts) == 4  # and once more, mid-way in the 19 s after the last dip (not in 2 s steps)
+    with pytest.raises(ValueError, match="segment_max_utterance_s"):
+        GestureDataModule(
+            FolderCorpus(REPO_ROOT), REPO_ROOT / "nowhere", skeleton="auto", segment="pauses",
+            segment_max_utterance_s=3.0,
+        )  # fmt: skip

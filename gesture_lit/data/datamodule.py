@@ -204,6 +204,8 @@ class GestureDataModule(L.LightningDataModule):
         segment_silence_db: how far (dB) below the take's loud level (95th percentile) a pause lies (pauses).
         segment_length_s: length of each piece (seconds; fixed).
         segment_min_utterance_s: pieces shorter than this (seconds) join a neighbour (both).
+        segment_max_utterance_s: pieces longer than this (seconds) are cut at their quietest moment (pauses;
+            None: no limit); at least twice segment_min_utterance_s.
         train_crop_frames: None trains on whole utterances (the paper); an int cuts the training utterances
             into crops of that many frames (at `fps`; see `crop_sequences`). Dev and test stay whole.
         eval_batch_size: sequences per dev/test batch (in file order).
@@ -234,6 +236,7 @@ class GestureDataModule(L.LightningDataModule):
         segment_silence_db: float = 25.0,
         segment_length_s: float = 10.0,
         segment_min_utterance_s: float = 2.0,
+        segment_max_utterance_s: float | None = 15.0,
         train_crop_frames: int | None = None,
         eval_batch_size: int = 16,
         num_workers: int = 0,
@@ -278,12 +281,23 @@ class GestureDataModule(L.LightningDataModule):
         ]:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"data.{key} must be a positive number of seconds (dB), got {value!r}")
+        longest = segment_max_utterance_s
+        if longest is not None and not (
+            isinstance(longest, (int, float))
+            and math.isfinite(longest)
+            and longest >= 2 * segment_min_utterance_s
+        ):
+            raise ValueError(
+                "data.segment_max_utterance_s must be null or a number of seconds at least twice "
+                f"data.segment_min_utterance_s ({segment_min_utterance_s!r}), got {longest!r}"
+            )
         self.segment = segment
         self.segment_options = dict(
             min_pause_s=segment_min_pause_s,
             min_utterance_s=segment_min_utterance_s,
             silence_db=segment_silence_db,
             length_s=segment_length_s,
+            max_utterance_s=segment_max_utterance_s,
         )
         # With segment != none: one entry per utterance cut, {split, take, start_s, end_s, start_frame,
         # end_frame} (what `train` writes to segments.json in the run folder).

@@ -8,7 +8,9 @@ at the same frame) and after the corpus has split its takes, so the segments of 
   percentile) for at least `min_pause_s` are pauses; the take is cut in the middle of each.
 - `fixed_bounds`: consecutive pieces of `length_s`.
 Both then merge every piece shorter than `min_utterance_s` into its neighbour (`merge_short`), so no segment
-is shorter than that unless the whole take is.
+is shorter than that unless the whole take is. With pauses, a piece still longer than `max_utterance_s` (a
+take that talks on without a pause that long, or the merging) is cut at its quietest moment, again and
+again, until none is (`split_long`).
 """
 
 from __future__ import annotations
@@ -39,12 +41,49 @@ def merge_short(bounds: list[tuple[int, int]], min_frames: int) -> list[tuple[in
     return merged
 
 
+# split_long: how much quieter (dB) a moment at the end of a piece's range must be than one in its middle
+# to be cut at instead (a real pause is data.segment_silence_db, 25 dB, below the speech).
+MIDDLE_PREFERENCE_DB = 6.0
+
+
+def split_long(
+    bounds: list[tuple[int, int]], level: np.ndarray, max_frames: int, min_frames: int
+) -> list[tuple[int, int]]:
+    """Each (start, end) piece longer than `max_frames` cut in two at its quietest frame (`level`, dB,
+    averaged over a quarter of `min_frames` around each frame) that leaves both halves at least `min_frames`
+    long, and the halves cut again, until every piece is at most `max_frames` (needs max_frames >= 2 *
+    min_frames). A frame's level counts `MIDDLE_PREFERENCE_DB` more at the ends of that range than in its
+    middle, so where nothing is quieter (speech at one level) the cut falls in the middle, not in a row of
+    shortest pieces."""
+    if max_frames < 2 * min_frames:
+        raise ValueError(f"a longest piece of {max_frames} frames cannot hold two of at least {min_frames}")
+    width = max(1, min_frames // 4)
+    smooth = np.convolve(level, np.ones(width) / width, mode="same")
+    pieces, stack = [], list(reversed(bounds))
+    while stack:
+        start, end = stack.pop()
+        if end - start <= max_frames:
+            pieces.append((start, end))
+            continue
+        low, high = start + min_frames, end - min_frames  # cut frames that keep both halves long enough
+        offset = np.abs(np.arange(low, high + 1) - (low + high) / 2) / max(1.0, (high - low) / 2)
+        cut = low + int(np.argmin(smooth[low : high + 1] + MIDDLE_PREFERENCE_DB * offset))
+        stack += [(cut, end), (start, cut)]
+    return pieces
+
+
 def pause_bounds(
-    energy: np.ndarray, fps: float, min_pause_s: float, min_utterance_s: float, silence_db: float
+    energy: np.ndarray,
+    fps: float,
+    min_pause_s: float,
+    min_utterance_s: float,
+    silence_db: float,
+    max_utterance_s: float | None = None,
 ) -> list[tuple[int, int]]:
     """(start, end) frames of the utterances of a take whose per-frame energy (the prosody's column 0) is
     `energy`: cut in the middle of every run of at least `min_pause_s` seconds quieter than the take's 95th
-    percentile level minus `silence_db`, pieces shorter than `min_utterance_s` merged (`merge_short`)."""
+    percentile level minus `silence_db`, pieces shorter than `min_utterance_s` merged (`merge_short`), then
+    pieces longer than `max_utterance_s` (None: no limit) cut at their quietest moments (`split_long`)."""
     level = intensity_db(energy)
     n = len(level)
     if n == 0:
@@ -60,7 +99,11 @@ def pause_bounds(
                 cuts.append((start + i) // 2)
             start = None
     edges = [0, *cuts, n]
-    return merge_short(list(zip(edges[:-1], edges[1:])), int(round(min_utterance_s * fps)))
+    min_frames = int(round(min_utterance_s * fps))
+    bounds = merge_short(list(zip(edges[:-1], edges[1:])), min_frames)
+    if max_utterance_s is None:
+        return bounds
+    return split_long(bounds, level, int(round(max_utterance_s * fps)), min_frames)
 
 
 def fixed_bounds(n_frames: int, fps: float, length_s: float, min_utterance_s: float) -> list[tuple[int, int]]:
@@ -78,13 +121,15 @@ def segment_bounds(
     min_utterance_s: float,
     silence_db: float,
     length_s: float,
+    max_utterance_s: float | None = None,
 ) -> list[tuple[int, int]]:
     """The (start, end) frames of the utterances of one take's features (`method`: see `SEGMENT_METHODS`)."""
     n = len(item["motion"])
     if method == "none":
         return [(0, n)]
     if method == "pauses":
-        return pause_bounds(item["speech"][:n, 0], fps, min_pause_s, min_utterance_s, silence_db)
+        energy = item["speech"][:n, 0]
+        return pause_bounds(energy, fps, min_pause_s, min_utterance_s, silence_db, max_utterance_s)
     if method == "fixed":
         return fixed_bounds(n, fps, length_s, min_utterance_s)
     raise ValueError(f"data.segment must be one of {', '.join(SEGMENT_METHODS)}, got {method!r}")
