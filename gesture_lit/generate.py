@@ -368,9 +368,10 @@ def run(cfg: DictConfig) -> list[Path]:
                 )
                 if video:
                     from gesture_lit.render import render_video
+                    from gesture_lit.skeleton import joint_roles
 
                     written.append(stem.with_suffix(".mp4"))
-                    render_video(motion, written[-1], fps=fps, joint_names=joints, audio=wav)
+                    render_video(motion, written[-1], fps=fps, joint_names=joint_roles(joints), audio=wav)
     except BaseException as error:
         for path in written:  # no partial outputs
             path.unlink(missing_ok=True)

@@ -35,6 +35,16 @@ UPPER_BODY_JOINTS = [
     "LeftArm", "LeftForeArm", "LeftHand", "RightArm", "RightForeArm", "RightHand",
 ]  # fmt: skip
 
+
+def joint_roles(joints: Sequence[str]) -> list[str]:
+    """The paper's name for each pose column, which evaluation finds joints by (the shoulders and wrists of
+    the speed histograms, the bones of FGD, the wrists of the speech-timing rule), whatever the BVH nodes are
+    called: 11 joints are the paper's 11 in its order (a skeleton map gives them so, and data.joints must),
+    so they get `UPPER_BODY_JOINTS`; another number of joints keeps its own names."""
+    joints = [str(j) for j in joints]
+    return list(UPPER_BODY_JOINTS) if len(joints) == len(UPPER_BODY_JOINTS) else joints
+
+
 # Joint groups for speed histograms (the paper's Figures 3-5); None = every generated joint.
 JOINT_GROUPS = {"all": None, "shoulders": ["LeftArm", "RightArm"], "wrists": ["LeftHand", "RightHand"]}
 

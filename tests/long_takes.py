@@ -57,3 +57,25 @@ def flat_folder(root: Path, takes, names=("take_a", "take_b")) -> Path:
         write_wav(root / f"{name}.wav", samples, rate)
         save_bvh(root / f"{name}.bvh", bvh)
     return root
+
+
+def with_node_names(folder: Path, target: Path, map_name: str) -> Path:
+    """A copy of `folder`'s WAV and BVH files under `target` whose BVH nodes carry the names that the skeleton
+    map `map_name` (conf/skeletons.yaml) gives the paper's joints (End Sites keep `<parent>_End`)."""
+    import re
+    import shutil
+
+    from omegaconf import OmegaConf
+
+    maps = OmegaConf.to_container(OmegaConf.load(Path(__file__).parents[1] / "conf" / "skeletons.yaml"))
+    renames = {paper: name for paper, name in maps[map_name].items() if not name.endswith("_End")}
+    target.mkdir(parents=True, exist_ok=True)
+    for path in sorted(folder.iterdir()):
+        if path.suffix == ".bvh":
+            text = re.sub(
+                r"\b(ROOT|JOINT) (\w+)", lambda m: f"{m[1]} {renames.get(m[2], m[2])}", path.read_text()
+            )
+            (target / path.name).write_text(text)
+        elif path.suffix == ".wav":
+            shutil.copy(path, target / path.name)
+    return target

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 from conftest import REPO_ROOT, run_train_script
-from long_takes import flat_folder, write_long_takes
+from long_takes import flat_folder, with_node_names, write_long_takes
 from omegaconf import OmegaConf
 
 from gesture_lit.data.corpus import FolderCorpus
@@ -81,8 +81,11 @@ def test_takes_are_cut_after_the_split_so_a_takes_pieces_stay_in_one_split(
 
 @pytest.mark.slow
 def test_train_py_trains_and_evaluates_on_two_long_takes(long_take_folder, tmp_path):
-    """The issue's "done when": data=folder data.skeleton=auto data.segment=pauses on two long takes."""
-    arguments = ["data=folder", f"data.corpus.root={long_take_folder}", "data.skeleton=auto"]
+    """The issue's "done when": data=folder data.skeleton=auto data.segment=pauses on two long takes, here
+    of a skeleton with Blender rigify's node names: evaluation finds the wrists, shoulders and FGD's bones by
+    the paper's joint each column plays, not by the node's name."""
+    folder = with_node_names(long_take_folder, tmp_path / "rigify", "rigify")
+    arguments = ["data=folder", f"data.corpus.root={folder}", "data.skeleton=auto"]
     arguments += ["data.segment=pauses", "experiment=tiny", f"paths.log_dir={tmp_path / 'log'}"]
     result = run_train_script([*arguments, f"paths.cache_dir={tmp_path / 'cache'}"], timeout=600)
     assert result.returncode == 0, (result.stdout + result.stderr)[-3000:]
@@ -90,6 +93,10 @@ def test_train_py_trains_and_evaluates_on_two_long_takes(long_take_folder, tmp_p
     metrics = json.loads(metrics_path.read_text())
     assert metrics["status"] == "ok", metrics.get("problems")
     assert np.isfinite(metrics["test"]["kde_mean"]) and metrics["test"]["n_sequences"] == 3  # one take's 3
+    assert metrics["test"]["motion"]["hellinger"].keys() == {"all", "shoulders", "wrists"}
+    assert np.isfinite(metrics["test"]["gesture_metrics"]["fgd"])
+    config = (metrics_path.parent / ".hydra" / "config.yaml").read_text()
+    assert "spine.001" in config  # the rigify map was chosen, and its names are the run's data.joints
     segments = json.loads((metrics_path.parent / "segments.json").read_text())
     assert {s["split"] for s in segments} == {"train", "dev", "test"} and len(segments) == 6
 

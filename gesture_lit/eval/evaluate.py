@@ -33,7 +33,7 @@ from gesture_lit.eval.motion import (
     speed_histogram_figure,
 )
 from gesture_lit.eval.timing import speech_timing
-from gesture_lit.skeleton import JOINT_GROUPS, bone_length_error
+from gesture_lit.skeleton import JOINT_GROUPS, bone_length_error, joint_roles
 
 
 def batch_to(batch: dict, device: torch.device) -> dict:
@@ -82,7 +82,7 @@ def prepare_gesture_metrics(gesture_metrics, datamodule):
     extractor trained once per corpus and settings (cached). Returns it."""
     if gesture_metrics is not None and gesture_metrics.enabled and not gesture_metrics.ready:
         train = [item["motion"].astype(np.float64) for item in datamodule.features["train"]]
-        gesture_metrics.prepare(train, datamodule.settings.fps, list(datamodule.settings.joints))
+        gesture_metrics.prepare(train, datamodule.settings.fps, joint_roles(datamodule.settings.joints))
     return gesture_metrics
 
 
@@ -105,7 +105,7 @@ def motion_measures(
     samples: dict[int, list[np.ndarray]], real: list[np.ndarray], datamodule, split: str
 ) -> dict:
     """Speed-histogram Hellinger distances, dynamics, diversity and (synthetic corpus) mode coverage."""
-    fps, joints = datamodule.settings.fps, list(datamodule.settings.joints)
+    fps, joints = datamodule.settings.fps, joint_roles(datamodule.settings.joints)
     first = samples[next(iter(samples))]
     report = motion_report(first, real, fps=fps, joint_names=joints)
     measures = {
@@ -144,7 +144,7 @@ def speed_histogram_figures(
     samples: list[np.ndarray], real: list[np.ndarray], datamodule, label: str
 ) -> dict:
     """The paper's Figures 3-5: speed histograms (all joints, shoulders, wrists), generated against real."""
-    fps, joints = datamodule.settings.fps, list(datamodule.settings.joints)
+    fps, joints = datamodule.settings.fps, joint_roles(datamodule.settings.joints)
     figures = {}
     for group in JOINT_GROUPS:
         try:

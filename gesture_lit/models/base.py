@@ -150,11 +150,13 @@ class GestureModule(L.LightningModule):
         if experiment is None or not hasattr(experiment, "add_figure"):
             return
         from gesture_lit.eval.plots import wrist_height_figure
+        from gesture_lit.skeleton import joint_roles
 
         length = int(out["lengths"][0])
         generated = datamodule.unscale_motion(out["generated"][0, :length].double()).numpy()
         real = datamodule.unscale_motion(out["real"][0, :length].double()).numpy()
-        figure = wrist_height_figure(generated, real, datamodule.settings.joints, datamodule.settings.fps)
+        joints = joint_roles(datamodule.settings.joints)  # the paper's names: the wrists by role
+        figure = wrist_height_figure(generated, real, joints, datamodule.settings.fps)
         experiment.add_figure("dev/wrist_height", figure, global_step=self.iteration)
 
     # -- helpers for subclasses -------------------------------------------------------------------------
