@@ -6,6 +6,7 @@ defaults:
   - hydra: command
   # The metrics' settings, the training's (conf/metrics/standard.yaml explains each).
   - metrics@metrics: standard
+  - /skeletons@skeleton_maps   # conf/skeletons.yaml: every skeleton map (for `skeleton`)
   - _self_
 
 # Names the folder of a multirun's jobs: ${paths.log_dir}/<task_name>/multiruns/ (conf/hydra/command.yaml).
@@ -30,6 +31,9 @@ out: null
 
 # How motion is read (conf/data_base.yaml's meaning; the defaults are Table 1's).
 joints: [Spine, Spine1, Neck, Head, Head_End, LeftArm, LeftForeArm, LeftHand, RightArm, RightForeArm, RightHand]
+# Another skeleton's names for the 11 joints: a map of conf/skeletons.yaml (wins over `joints`), or auto (the
+# first map whose names are all nodes of the first real BVH); null: `joints`.
+skeleton: null
 fps: 20.0                    # frames per second of .npy files, and what .bvh files are resampled to
 resample_method: interpolate # interpolate | paper (gesture_lit/data/bvh.py resample)
 translation_channels: false  # false ignores every BVH position channel (root at its OFFSET), as the paper

@@ -362,3 +362,43 @@ def test_the_scorer_scores_real_motion_as_the_ground_truth(tiny_corpus, test_mot
     assert 0.0 < scores["gesture_metrics"]["bc"] <= 1.0
     assert scores["fgd_extractor"]["key"] == scores["gesture_metrics"]["fgd_extractor"]
     assert np.isfinite(scores["kde_mean"]) and scores["n_sequences"] == 8
+
+
+@pytest.mark.slow
+def test_the_scorer_reads_another_skeleton_by_its_map(tiny_corpus, tmp_path, capsys):
+    """Real and generated BVH files whose nodes carry Blender rigify's names: skeleton=auto finds the rigify
+    map and scores them as the same motion under the paper's names; naming the paper's map is one error that
+    lists the closest names."""
+    import json
+    import shutil
+
+    from long_takes import with_node_names
+    from omegaconf import OmegaConf
+
+    from gesture_lit.eval.score import list_real
+
+    rigify = OmegaConf.to_container(OmegaConf.load("conf/skeletons.yaml"))["rigify"]
+    paired = tmp_path / "paired"
+    paired.mkdir()
+    for name, bvh, wav in list_real(tiny_corpus, "test")[:4]:
+        shutil.copy(bvh, paired / f"{name}.bvh")
+        shutil.copy(wav, paired / f"{name}.wav")
+    real = with_node_names(paired, tmp_path / "real", "rigify")
+    generated = tmp_path / "generated"
+    generated.mkdir()
+    for path in real.glob("*.bvh"):
+        shutil.copy(path, generated / path.name)
+    out = tmp_path / "scores.json"
+    fgd = "{window: 34, stride: 10, feature_dim: 8, channels: [8, 16, 16], steps: 20, batch_size: 32, lr: 1.0e-3, seed: 0}"
+    common = [f"generated={generated}", f"real={real}", f"out={out}", f"metrics.cache_dir={tmp_path / 'fgd'}",
+              f"metrics.fgd={fgd}"]  # fmt: skip
+    status, error = run_score([*common, "skeleton=auto"], capsys)
+    assert status == 0, error
+    scores = json.loads(out.read_text())
+    assert scores["joints"] == [rigify[j] for j in UPPER_BODY_JOINTS]
+    assert scores["gesture_metrics"]["fgd"] == pytest.approx(0.0, abs=1e-6)
+    assert np.isfinite(scores["kde_mean"]) and scores["n_sequences"] == 4
+    out.unlink()
+    status, error = run_score([*common, "skeleton=paper"], capsys)
+    assert status == 2 and "Spine -> Spine (closest:" in error and "spine.001" in error, error
+    assert not out.exists()

@@ -7,6 +7,8 @@
 
 generated: `.npy` ((T, 3 J) positions of `joints`, file units, at `fps`) or `.bvh` files (forward kinematics of
     the joints named `joints`, translation channels ignored, resampled to `fps`, as the data pipeline does).
+    `skeleton=<map>` (conf/skeletons.yaml) names the joints instead, or `skeleton=auto`: the first map whose
+    11 names are all nodes of the first real BVH (as train.py's data.skeleton=auto).
     A file's stem names its utterance; `<stem>_sample<k>` files are samples k of one utterance (what
     generate.py writes), scored as generation seeds (the KDE and every metric averaged over them).
 real: a folder of paired `<stem>.wav` + `<stem>.bvh` (or `.npy`) files, or a corpus in the paper's layout
@@ -45,7 +47,14 @@ from gesture_lit.command import command_app, run_app
 from gesture_lit.data.bvh import load_bvh, resample
 from gesture_lit.data.corpus import TakeuchiCorpus, Utterance
 from gesture_lit.data.prepare import FeatureSettings, extract_utterance
-from gesture_lit.skeleton import UPPER_BODY_CHAINS, joint_parents, reference_link_lengths
+from gesture_lit.skeleton import (
+    UPPER_BODY_CHAINS,
+    choose_skeleton,
+    joint_parents,
+    joint_roles,
+    map_joints,
+    reference_link_lengths,
+)
 
 SAMPLE_SUFFIX = re.compile(r"(.+)_sample(\d+)")
 MOTION_SUFFIXES = (".bvh", ".npy")
@@ -218,7 +227,7 @@ def skeleton_parents(real: list[RealUtterance], joints) -> list[int]:
     for u in real:
         if u.motion_path.suffix.lower() == ".bvh":
             return joint_parents(load_bvh(u.motion_path), joints)
-    return chain_parents(joints)
+    return chain_parents(joint_roles(joints))
 
 
 def align_pairs(
@@ -264,9 +273,9 @@ def prepare_metrics(cfg: DictConfig, real: list[RealUtterance], settings: Featur
             extractor = FgdExtractor.load(path)
         except (OSError, RuntimeError, ValueError, KeyError, EOFError) as error:
             raise ScoreError(f"{path}: not an FGD extractor file ({error})") from None
-        if extractor.joint_names != list(settings.joints):
+        if extractor.joint_names != joint_roles(settings.joints):
             raise ScoreError(
-                f"{path}: an extractor of the joints {extractor.joint_names}, not {list(settings.joints)}"
+                f"{path}: an extractor of the joints {extractor.joint_names}, not {joint_roles(settings.joints)}"
             )
         return metrics.use_extractor(extractor, settings.fps), str(path)
     if reference is None:
@@ -276,7 +285,29 @@ def prepare_metrics(cfg: DictConfig, real: list[RealUtterance], settings: Featur
         split = "train" if (root / "speech").is_dir() else "all"
         training = [u.motion for u in load_real(root, split, settings)]
         what = f"{root} ({split})"
-    return metrics.prepare(training, settings.fps, list(settings.joints)), what
+    return metrics.prepare(training, settings.fps, joint_roles(settings.joints)), what
+
+
+def scored_joints(cfg: DictConfig, real_root: Path) -> tuple[str, ...]:
+    """The BVH node names scored, in the pose's column order: `joints`, or those of the skeleton map
+    `skeleton` (a name of `skeleton_maps`, or auto: the first map that fits), checked against the first real
+    BVH (one error listing the missing joints and the closest node names)."""
+    if cfg.get("skeleton") is None:
+        return tuple(cfg.joints)
+    maps = OmegaConf.to_container(cfg.skeleton_maps)
+    first = next((m for _, m, _ in list_real(real_root, "all") if m.suffix.lower() == ".bvh"), None)
+    try:
+        if first is None and cfg.skeleton in maps:  # nothing to check it on (.npy only)
+            return map_joints(maps[cfg.skeleton], f"skeleton map {cfg.skeleton!r}")
+        if first is None:
+            raise ScoreError(f"skeleton={cfg.skeleton}: {real_root} has no real .bvh file to choose a map by")
+        name, joints = choose_skeleton(
+            load_bvh(first).joint_names, str(cfg.skeleton), maps, str(first), "skeleton"
+        )
+    except ValueError as error:
+        raise ScoreError(str(error)) from None
+    print(f"score: skeleton map {name!r} (checked on {first})", file=sys.stderr)
+    return joints
 
 
 def score_command(cfg: DictConfig) -> list[Path]:
@@ -290,7 +321,7 @@ def score_command(cfg: DictConfig) -> list[Path]:
         raise ScoreError(f"split must be train, dev, test or all, got {cfg.split!r}")
     settings = FeatureSettings(
         fps=float(cfg.fps),
-        joints=tuple(cfg.joints),
+        joints=scored_joints(cfg, Path(str(cfg.real)).expanduser()),
         resample_method=str(cfg.resample_method),
         translation_channels=bool(cfg.translation_channels),
         align_tolerance_s=float(cfg.align_tolerance_s),
@@ -317,6 +348,7 @@ def score_command(cfg: DictConfig) -> list[Path]:
         real=str(cfg.real),
         fgd_reference=reference,
         fgd_extractor=metrics.extractor_facts(),
+        joints=list(settings.joints),
         n_samples=len(aligned),
         utterances=[u.name for u in real],
     )
