@@ -56,11 +56,14 @@ def test_a_killed_run_continued_matches_an_uninterrupted_one(tmp_path, shared_ca
     env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), OMP_NUM_THREADS="1")
     whole, killed = tmp_path / "whole", tmp_path / "killed"
     resumed, rerun = tmp_path / "resumed", tmp_path / "rerun"
-    best, store_on = "eval.checkpoint=best", "reuse_trained=true"
+    store_on = "reuse_trained=true"
+    # 12 iterations (a checkpoint every 3, killed after the first), scored without the reference rows: the
+    # four trainings stay short
+    short = ["eval.checkpoint=best", "trainer.max_steps=12", "eval.references=false"]
 
     def run(run_dir, *extra):
         done = subprocess.run(
-            train_command(run_dir, shared_cache, best, *extra),
+            train_command(run_dir, shared_cache, *short, *extra),
             env=env,
             capture_output=True,
             text=True,
@@ -70,7 +73,7 @@ def test_a_killed_run_continued_matches_an_uninterrupted_one(tmp_path, shared_ca
 
     run(whole)
     process = subprocess.Popen(
-        train_command(killed, shared_cache, best, store_on),
+        train_command(killed, shared_cache, *short, store_on),
         env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -94,7 +97,7 @@ def test_a_killed_run_continued_matches_an_uninterrupted_one(tmp_path, shared_ca
         for name in expected:
             torch.testing.assert_close(got[name], expected[name], rtol=0, atol=1e-6, msg=name)
         iteration, kde, metrics = evaluated(continued)
-        assert metrics["iterations"] == 30 and metrics["resumed_from"] == str(checkpoint)
+        assert metrics["iterations"] == 12 and metrics["resumed_from"] == str(checkpoint)
         assert iteration == expected_iteration and kde == pytest.approx(expected_kde, abs=1e-6)
     assert evaluated(rerun)[2]["checkpoint_source"] == "trained"
 
