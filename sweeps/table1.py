@@ -131,8 +131,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"# from {REPO_ROOT}")
         for _, _, command in commands:
             print(shlex.join(command))
-        dirs = " ".join(shlex.quote(str(d)) for _, d, _ in commands)
-        print(f"python -m gesture_lit.eval.table {dirs} --out {shlex.quote(str(out_dir))}")
+        dirs = ",".join(str(d) for _, d, _ in commands)
+        print(shlex.join(["python", "-m", "gesture_lit.eval.table", f"sweeps=[{dirs}]", f"out={out_dir}"]))
         return 0
 
     started = time.time()

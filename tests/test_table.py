@@ -266,19 +266,29 @@ def test_markdown_and_csv_hold_every_row(full_sweep, tmp_path):
 def test_main_writes_into_the_first_sweep_dir_and_exits_0_with_missing_jobs(full_sweep, capsys):
     models, proposed = full_sweep
     write_job(models, 4, ["model=unrolled_cgan", "seed=1"])
-    assert table.main([str(models), str(proposed)]) == 0
+    assert table.main([f"sweeps=[{models},{proposed}]"]) == 0
     assert (models / "table1.md").is_file() and (models / "table1.csv").is_file()
-    printed = capsys.readouterr().out
-    assert all(f"| {name} |" in printed for name in PAPER_ROWS)
-    assert "10 jobs read" in printed
+    captured = capsys.readouterr()
+    assert all(f"| {name} |" in captured.out for name in PAPER_ROWS)
+    assert str(models / "table1.md") in captured.out.splitlines()  # the files written, one a line
+    assert "10 jobs read" in captured.err
+    # the folder above both sweeps reads whole, the table goes where out= says
+    assert table.main([f"sweeps={models.parent}", f"out={models.parent / 'table'}"]) == 0
+    assert "10 jobs read" in capsys.readouterr().err
+    assert (models.parent / "table" / "table1.md").read_text() == (models / "table1.md").read_text()
 
 
 def test_main_exits_2_when_no_job_is_found(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
-    assert table.main([str(tmp_path / "empty")]) == 2
+    assert table.main([f"sweeps={tmp_path / 'empty'}"]) == 2
     assert "no job folder" in capsys.readouterr().err
-    assert table.main([str(tmp_path / "absent")]) == 2
-    assert "absent" in capsys.readouterr().err
+    assert table.main([f"sweeps={tmp_path / 'absent'}"]) == 2
+    error = capsys.readouterr().err
+    assert "absent" in error and len(error.strip().splitlines()) == 1
+    assert table.main([]) == 2
+    assert "sweeps=<folder>" in capsys.readouterr().err
+    assert table.main(["--help"]) == 0  # a Hydra app: --help lists the settings
+    assert "sweeps: ???" in capsys.readouterr().out
     assert not list(tmp_path.rglob("table1.*"))
 
 

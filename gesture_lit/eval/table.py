@@ -1,6 +1,7 @@
 """Table 1 of the paper from the run folders of Hydra sweeps.
 
-    python -m gesture_lit.eval.table <sweep dir> [<sweep dir> ...] [--out DIR]
+    python -m gesture_lit.eval.table sweeps=<folder> [out=<folder>]          # a Hydra app on conf/table.yaml
+    python -m gesture_lit.eval.table 'sweeps=[<folder>,<folder>]' out=<folder>
 
 Every job folder under the given folders (a folder holding `.hydra/overrides.yaml`) is read: its
 `metrics.json` (written by `gesture_lit.training.train`) says which Table 1 row it scores, whether it is a
@@ -16,7 +17,6 @@ defined (`train_default`, `default_F`).
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import json
@@ -698,35 +698,43 @@ def write_table(
     return markdown_path, csv_path
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Collect, write, print. 0 when a table was written (missing jobs are in it), 2 when no job was found."""
-    parser = argparse.ArgumentParser(
-        prog="python -m gesture_lit.eval.table", description="Aggregate Hydra sweep folders into Table 1."
-    )
-    parser.add_argument("sweep_dirs", nargs="+", type=Path, help="sweep folders (or single run folders)")
-    parser.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        help="where to write table1.md/.csv (default: the first sweep folder)",
-    )
-    args = parser.parse_args(argv)
+class TableError(ValueError):
+    """Bad input to the table command (no such folder, no job folder in it); the message says which."""
+
+
+def table_command(cfg) -> list[Path]:
+    """Collect the jobs under `cfg.sweeps`, write table1.md and table1.csv to `cfg.out` (conf/table.yaml) and
+    print the table; returns the two files. Missing and failed jobs are rows of the table, not errors."""
+    from omegaconf import OmegaConf
+
+    if OmegaConf.is_missing(cfg, "sweeps"):
+        raise TableError("sweeps=<folder> (or 'sweeps=[<folder>,...]') is required")
+    sweeps = cfg.sweeps
+    folders = [Path(str(s)).expanduser() for s in (sweeps if OmegaConf.is_list(sweeps) else [sweeps])]
+    if not folders:
+        raise TableError("sweeps: an empty list")
     try:
-        jobs = collect_jobs(*args.sweep_dirs)
+        jobs = collect_jobs(*folders)
     except FileNotFoundError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+        raise TableError(str(error)) from None
     if not jobs:
-        folders = ", ".join(str(d) for d in args.sweep_dirs)
-        print(
-            f"error: no job folder (a folder holding .hydra/overrides.yaml) under {folders}", file=sys.stderr
-        )
-        return 2
+        where = ", ".join(str(d) for d in folders)
+        raise TableError(f"no job folder (a folder holding .hydra/overrides.yaml) under {where}")
     rows = table_rows(jobs)
-    markdown_path, csv_path = write_table(rows, args.out or args.sweep_dirs[0], jobs)
+    out = Path(str(cfg.out)).expanduser() if cfg.out is not None else folders[0]
+    markdown_path, csv_path = write_table(rows, out, jobs)
     print(format_markdown(rows, jobs))
-    print(f"{len(jobs)} jobs read; wrote {markdown_path} and {csv_path}")
-    return 0
+    print(f"{len(jobs)} jobs read", file=sys.stderr)
+    return [markdown_path, csv_path]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m gesture_lit.eval.table sweeps=<folder or [folders]> [out=<folder>]`: a Hydra app on
+    conf/table.yaml (`--help` lists every setting). 0 when a table was written (missing jobs are rows of it),
+    2 for bad input (one line), see `gesture_lit.command`."""
+    from gesture_lit.command import command_app, run_app
+
+    return run_app(command_app("table", table_command, (TableError, OSError), 2, "nothing written"), argv)
 
 
 if __name__ == "__main__":
