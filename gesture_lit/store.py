@@ -168,7 +168,7 @@ def set_aside(store: Path) -> Path | None:
     return aside if moved else None
 
 
-def unfinished_training(store: Path, output_dir: Path) -> Path | None:
+def unfinished_training(store: Path) -> Path | None:
     """The last.ckpt of a killed training of this store entry's signature, to continue (None if there is none).
 
     The entry's training.json names the run folder that trained it last; its checkpoint counts only if it
@@ -177,8 +177,10 @@ def unfinished_training(store: Path, output_dir: Path) -> Path | None:
         run = Path(json.loads((store / "training.json").read_text())["run"])
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    last = run / "checkpoints" / "last.ckpt"
-    if run.resolve() == output_dir.resolve() or not last.is_file():
+    last = (
+        run / "checkpoints" / "last.ckpt"
+    )  # in this run's own folder too: a sweep run again into its folders
+    if not last.is_file():
         return None
     try:
         config = read_checkpoint(last).get("config")
@@ -217,7 +219,7 @@ def fit_or_reuse(cfg: DictConfig, output_dir: Path, fit: Callable[[Path | None],
             else:
                 log.info("reusing the model trained in %s (same training settings)", facts["trained_in"])
                 return model, None, {**facts, "checkpoint_source": f"{REUSED_PREFIX}{store}"}
-        resume_from = unfinished_training(store, output_dir)
+        resume_from = unfinished_training(store)
         if resume_from is not None:
             log.info("trained-model store: continuing the killed training in %s", resume_from.parents[1])
         store.mkdir(parents=True, exist_ok=True)

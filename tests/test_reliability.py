@@ -50,12 +50,13 @@ def evaluated(run_dir):
 
 @pytest.mark.slow
 def test_a_killed_run_continued_matches_an_uninterrupted_one(tmp_path, shared_cache):
-    """Killed after its first checkpoint, a run continued by `resume=` and one continued by the trained-model
-    store (the same command run again) both end with the uninterrupted run's generator, and evaluate its
-    best dev checkpoint (eval.checkpoint=best: the best of the whole training, not of the continued part)."""
+    """Killed after its first checkpoint, a run continued by `resume=` (into a new folder) and one continued by
+    the trained-model store (the same command run again, into the killed run's own folder, as a sweep run
+    again does) both end with the uninterrupted run's generator, and evaluate its best dev checkpoint
+    (eval.checkpoint=best: the best of the whole training, not of the continued part)."""
     env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), OMP_NUM_THREADS="1")
     whole, killed = tmp_path / "whole", tmp_path / "killed"
-    resumed, rerun = tmp_path / "resumed", tmp_path / "rerun"
+    resumed = tmp_path / "resumed"
     store_on = "reuse_trained=true"
     # 12 iterations (a checkpoint every 3, killed after the first), scored without the reference rows: the
     # four trainings stay short
@@ -88,10 +89,10 @@ def test_a_killed_run_continued_matches_an_uninterrupted_one(tmp_path, shared_ca
     _, step_at_kill = generator_state(killed)
 
     run(resumed, f"resume={killed}")
-    run(rerun, store_on)  # the killed command again, in a new folder: the store continues the killed training
+    run(killed, store_on)  # the killed command again: the store continues the killed training
     expected, expected_step = generator_state(whole)
     expected_iteration, expected_kde, _ = evaluated(whole)
-    for continued in (resumed, rerun):
+    for continued in (resumed, killed):
         got, got_step = generator_state(continued)
         assert 0 < step_at_kill < got_step == expected_step
         for name in expected:
@@ -99,7 +100,7 @@ def test_a_killed_run_continued_matches_an_uninterrupted_one(tmp_path, shared_ca
         iteration, kde, metrics = evaluated(continued)
         assert metrics["iterations"] == 12 and metrics["resumed_from"] == str(checkpoint)
         assert iteration == expected_iteration and kde == pytest.approx(expected_kde, abs=1e-6)
-    assert evaluated(rerun)[2]["checkpoint_source"] == "trained"
+    assert evaluated(killed)[2]["checkpoint_source"] == "trained"
 
 
 def test_carried_checkpoints_keep_the_best_score_for_the_folder_that_continues(tmp_path):
