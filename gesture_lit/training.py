@@ -310,6 +310,7 @@ def check_config(cfg: DictConfig) -> None:
 def train(cfg: DictConfig) -> dict:
     """Fit (or reuse) the configured model, evaluate it on the test split and write `metrics.json`."""
     check_config(cfg)
+    resume_checkpoint(cfg)  # a missing or broken resume= / ckpt_path= fails here, before any data is read
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
     if cfg.get("torch_threads") is not None:
