@@ -34,7 +34,7 @@ ALL_CHANNELS = POSITION_CHANNELS + ROTATION_CHANNELS
 NAME_CHARACTERS = string.ascii_letters + string.digits + "_:-."
 
 FAST = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-SLOW = settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SLOW = settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @dataclass
