@@ -207,20 +207,19 @@ def carry_checkpoints(last: str | Path, dirpath: str | Path) -> Path:
     writes to; from another folder it starts the best anew, and the continued run would evaluate the best of
     its own validations only (eval.checkpoint=best), not the best of the whole training. So the callbacks'
     folder and file names in each copy are rewritten to `dirpath`. A checkpoint already in `dirpath` is left
-    as it is. Raises CheckpointError (naming the file) for one that does not load.
+    as it is (its callers have checked that it loads). Raises CheckpointError (naming the file) for a copied
+    one that does not load.
     """
     last, dirpath = Path(last), Path(dirpath)
     if last.parent.resolve() == dirpath.resolve():
-        read_checkpoint(last)
         return last
     sources = [last] + [p for p in [last.parent / "best.ckpt"] if p.is_file() and p.name != last.name]
     for source in sources:
         state = read_checkpoint(source)
-        old = str(last.parent)
         for key, callback in (state.get("callbacks") or {}).items():
             if not (str(key).startswith("ModelCheckpoint") and isinstance(callback, dict)):
                 continue
-            old = str(callback.get("dirpath") or old)
+            old = str(callback.get("dirpath") or last.parent)
             callback["dirpath"] = str(dirpath)
             for name in ("best_model_path", "last_model_path", "kth_best_model_path"):
                 callback[name] = _moved_path(callback.get(name), old, str(dirpath))

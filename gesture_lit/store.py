@@ -177,9 +177,8 @@ def unfinished_training(store: Path) -> Path | None:
         run = Path(json.loads((store / "training.json").read_text())["run"])
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    last = (
-        run / "checkpoints" / "last.ckpt"
-    )  # in this run's own folder too: a sweep run again into its folders
+    # also when `run` is this run's own folder: a sweep run again writes into the same job folders
+    last = run / "checkpoints" / "last.ckpt"
     if not last.is_file():
         return None
     try:

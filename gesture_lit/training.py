@@ -182,14 +182,14 @@ def resume_checkpoint(cfg: DictConfig) -> str | None:
     return str(path)
 
 
-def fit(cfg: DictConfig, datamodule, output_dir: Path, gesture_metrics=None, resume_from: Path | None = None):
+def fit(cfg: DictConfig, datamodule, output_dir: Path, gesture_metrics=None, resume_from=None):
     """Train the configured model; returns (model, trainer, facts about the training). A prepared
     `gesture_metrics` (`gesture_lit.eval.standard.GestureMetrics`) is also logged at each dev validation.
 
-    The training continues a killed run's checkpoint when there is one: `resume_from` (the trained-model
-    store's unfinished training of this signature), else `resume=` / `ckpt_path=`. Its checkpoints (last
-    and best) are first carried into this run's folder (`carry_checkpoints`), so the best dev checkpoint of
-    the whole training is the one evaluated.
+    The training continues `resume_from` when given (a checked checkpoint: `resume=` / `ckpt_path=`'s, or the
+    trained-model store's unfinished training of this signature). Its checkpoints (last and best) are first
+    carried into this run's folder (`carry_checkpoints`), so the best dev checkpoint of the whole training is
+    the one evaluated.
 
     On divergence (a non-finite loss) `divergence.on_nan=stop` ends the run failed; `rollback` restarts from
     the last good checkpoint with the learning rates times `divergence.lr_factor`, at most
@@ -199,10 +199,9 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path, gesture_metrics=None, res
     policy = cfg.get("divergence") or {}
     lr_factor = float(policy.get("lr_factor", 0.5))
     rollbacks: list[str] = []
-    source = resume_from or resume_checkpoint(cfg)
-    ckpt_path = str(carry_checkpoints(source, output_dir / "checkpoints")) if source else None
-    if source:
-        log.info("continuing the training of %s", source)
+    ckpt_path = str(carry_checkpoints(resume_from, output_dir / "checkpoints")) if resume_from else None
+    if resume_from:
+        log.info("continuing the training of %s", resume_from)
     last_good = output_dir / "checkpoints" / "last.ckpt"
     while True:
         model = build_model(cfg, datamodule)
@@ -252,7 +251,7 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path, gesture_metrics=None, res
             k[len("val/") :]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")
         },
         "trained_in": str(output_dir),
-        "resumed_from": str(source) if source else None,
+        "resumed_from": str(resume_from) if resume_from else None,
         "rollbacks": rollbacks,
     }
     return model, trainer, facts
@@ -310,7 +309,7 @@ def check_config(cfg: DictConfig) -> None:
 def train(cfg: DictConfig) -> dict:
     """Fit (or reuse) the configured model, evaluate it on the test split and write `metrics.json`."""
     check_config(cfg)
-    resume_checkpoint(cfg)  # a missing or broken resume= / ckpt_path= fails here, before any data is read
+    resume = resume_checkpoint(cfg)  # a missing or broken resume= / ckpt_path= fails here, before any data
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
     if cfg.get("torch_threads") is not None:
@@ -330,7 +329,9 @@ def train(cfg: DictConfig) -> dict:
         instantiate(cfg.eval.gesture_metrics) if cfg.eval.get("gesture_metrics") else None, datamodule
     )
     model, trainer, facts = fit_or_reuse(
-        cfg, output_dir, lambda resume_from: fit(cfg, datamodule, output_dir, gesture_metrics, resume_from)
+        cfg,
+        output_dir,
+        lambda unfinished: fit(cfg, datamodule, output_dir, gesture_metrics, unfinished or resume),
     )
     if trainer is not None and not trainer.is_global_zero:  # data-parallel: one process evaluates and writes
         return {}
