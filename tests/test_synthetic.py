@@ -16,7 +16,7 @@ from gesture_lit.data.corpus_truth import (
     true_mode_distribution,
 )
 from gesture_lit.data.features import extract_prosody
-from gesture_lit.data.synthetic import generate_corpus, sample_motion
+from gesture_lit.data.synthetic import F0_LIMITS_HZ, generate_corpus, sample_motion
 from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 TINY = dict(n_train=4, n_dev=2, n_test=2, min_duration_s=4.0, max_duration_s=6.0, progress=False)
@@ -268,7 +268,8 @@ def test_praat_finds_voicing_and_accents(corpus):
     accented, unaccented = np.array(f0[True]), np.array(f0[False])
     assert np.isfinite(accented).all() and np.isfinite(unaccented).mean() > 0.9  # voiced vowels
     assert np.isnan(pause_f0).all()  # silent pauses
-    assert 85.0 < np.nanmin(unaccented) and np.nanmax(accented) < 260.0
+    low, high = F0_LIMITS_HZ
+    assert low < np.nanmin(unaccented) and np.nanmax(accented) < 1.02 * high
     assert np.mean(accented) > 1.15 * np.nanmean(unaccented)  # pitch accents
     assert np.mean(level[True]) > np.mean(level[False]) + 3.0  # accents are louder (dB)
 

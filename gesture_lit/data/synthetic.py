@@ -14,8 +14,11 @@ Ids follow the paper's split rule: train 20, 21, ...; test even ids 1092, 1094, 
 Speech. The utterance is a sequence of phrases separated by pauses (0.3 to 0.8 s of near silence). A phrase
 is a run of syllables at 3 to 6 per second; a syllable is a harmonic vowel (12 harmonics with a random
 spectral tilt) under a smooth loudness envelope, sometimes preceded by a fricative-like noise burst. f0
-declines over each phrase within about 90 to 250 Hz; about one syllable in four is *accented*: louder and with
-an f0 rise of 30 to 50 % peaking at the centre of its vowel (the syllable's ``nucleus_s``).
+declines over each phrase from a speaker's base of 85 to 230 Hz (low male to high female voices); about one
+syllable in four is *accented*: louder and with an f0 rise of 30 to 50 % peaking at the centre of its vowel
+(the syllable's ``nucleus_s``). Each file is recorded at its own level (a gain of -6 to +3 dB), as real
+recordings are. The voice range and the level spread are wide enough that the prosody of the shipped real
+speech (CMU ARCTIC) lies inside the training split's range (README, "Speech the model has not seen").
 
 Motion. For each phrase a gesture *mode* is drawn (`MODES`, probabilities `mode_probs`): which hand(s) gesture
 and at which height. The active hand(s) rise from rest (arms hanging) into gesture space during the pause
@@ -46,7 +49,8 @@ from gesture_lit.data.bvh import Bvh, BvhJoint, save_bvh
 from gesture_lit.data.corpus_truth import MODES, true_mode_distribution
 
 # Bump when the generated content changes: corpora made by an older version are then regenerated.
-GENERATOR_VERSION = 1
+# 2: voices 85-230 Hz (was 110-140), f0 limits 75-500 Hz (was 90-250), a recording gain per file.
+GENERATOR_VERSION = 2
 
 # The paper's id ranges (train 20..1091, test even 1092..1182, dev odd 1093..1181).
 FIRST_ID = {"train": 20, "test": 1092, "dev": 1093}
@@ -58,6 +62,9 @@ PAUSE_RANGE_S = (0.3, 0.8)
 EDGE_PAUSE_RANGE_S = (0.2, 0.4)  # silence at the start and at the end of the file
 PHRASE_RANGE_S = (1.2, 3.0)
 MIN_PHRASE_S = 0.8
+F0_BASE_RANGE_HZ = (85.0, 230.0)  # a speaker's f0 base; CMU ARCTIC's female voice reaches 230 Hz and more
+F0_LIMITS_HZ = (75.0, 500.0)  # inside Praat's default pitch range (75 to 600 Hz), which the features use
+GAIN_RANGE_DB = (-6.0, 3.0)  # recording level per file (full scale is never reached: 0.6 * 1.41 < 1)
 SYLLABLE_RATE_RANGE = (3.0, 6.0)  # syllables per second
 N_HARMONICS = 12
 BACKGROUND_NOISE = 2e-4  # sd of the noise floor, full scale = 1
@@ -166,11 +173,12 @@ def _plan_speech(rng: np.random.Generator, duration_s: float) -> dict:
                 syllables=syllables,
             )
         )
-    f0_base = rng.uniform(110.0, 140.0)
+    f0_base = rng.uniform(*F0_BASE_RANGE_HZ)
     for phrase in phrases:
         phrase["f0_start_hz"] = f0_base * rng.uniform(1.05, 1.15)
         phrase["f0_end_hz"] = f0_base * rng.uniform(0.82, 0.9)
-    return dict(duration_s=duration_s, f0_base_hz=f0_base, phrases=phrases)
+    gain_db = rng.uniform(*GAIN_RANGE_DB)  # drawn last: the timings and accents above do not depend on it
+    return dict(duration_s=duration_s, f0_base_hz=f0_base, gain_db=gain_db, phrases=phrases)
 
 
 def _draw_accents(rng: np.random.Generator, n_syllables: int) -> set[int]:
@@ -199,7 +207,7 @@ def _f0_contour(plan: dict, t: np.ndarray) -> np.ndarray:
                 sd = 0.4 * (s["end_s"] - s["onset_s"] - 0.8 * s["unvoiced_s"])
                 gain += (s["f0_rise"] - 1.0) * np.exp(-0.5 * ((t[inside] - s["nucleus_s"]) / sd) ** 2)
         f0[inside] = line * gain
-    return np.clip(f0, 90.0, 250.0)
+    return np.clip(f0, *F0_LIMITS_HZ)
 
 
 def _synthesize_speech(plan: dict, sample_rate: int, rng: np.random.Generator) -> np.ndarray:
@@ -221,6 +229,7 @@ def _synthesize_speech(plan: dict, sample_rate: int, rng: np.random.Generator) -
             amplitudes = harmonics[:, 0] ** -tilt
             vowel = (amplitudes / amplitudes.sum()) @ np.sin(harmonics * phase[v0:i1])
             signal[v0:i1] += 0.6 * s["loudness"] * tukey(i1 - v0, 0.6) * vowel
+    signal *= 10.0 ** (plan["gain_db"] / 20.0)
     return np.round(np.clip(signal, -1.0, 1.0) * 32767).astype("<i2")
 
 
