@@ -6,8 +6,8 @@ corpus:
   _target_: gesture_lit.data.corpus.SyntheticCorpus
   root: ${paths.cache_dir}/synthetic
   n_train: 128          # training utterances (ids 20, 21, ...)
-  n_dev: 16             # dev utterances (odd ids from 1093)
-  n_test: 16            # test utterances (even ids from 1092)
+  n_dev: 45             # dev utterances (odd ids from 1093; the paper's 45)
+  n_test: 46            # test utterances (even ids from 1092; the paper's 46)
   seed: 0               # the corpus's own seed (independent of the run's seed)
   min_duration_s: 4.0   # utterance durations are uniform in [min, max] seconds
   max_duration_s: 12.0

@@ -414,8 +414,8 @@ def _complete_corpus_parameters(root: Path) -> dict | None:
 def generate_corpus(
     root,
     n_train: int = 128,
-    n_dev: int = 16,
-    n_test: int = 16,
+    n_dev: int = 45,
+    n_test: int = 46,
     seed: int = 0,
     min_duration_s: float = 4.0,
     max_duration_s: float = 12.0,
