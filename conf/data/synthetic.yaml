@@ -13,3 +13,5 @@ corpus:
   max_duration_s: 12.0
   sample_rate: 22050    # Hz
   motion_fps: [24, 100] # BVH frame rates, alternating between files (both occur in the paper's corpus)
+  f0_base_range_hz: [85.0, 230.0]  # each file's speaker: f0 base uniform in it (Hz); low male to high female
+  gain_range_db: [-6.0, 3.0]       # each file's recording level (dB); real recordings differ in level

@@ -228,14 +228,16 @@ class SyntheticCorpus:
         self,
         root: str | Path,
         n_train: int = 128,
-        n_dev: int = 16,
-        n_test: int = 16,
+        n_dev: int = 45,
+        n_test: int = 46,
         seed: int = 0,
         min_duration_s: float = 4.0,
         max_duration_s: float = 12.0,
         sample_rate: int = 22050,
         motion_fps: tuple[int, ...] = (24, 100),
         mode_probs: dict[str, float] | None = None,
+        f0_base_range_hz: tuple[float, float] = (85.0, 230.0),
+        gain_range_db: tuple[float, float] = (-6.0, 3.0),
     ):
         self.options = dict(
             n_train=n_train,
@@ -247,6 +249,8 @@ class SyntheticCorpus:
             sample_rate=sample_rate,
             motion_fps=tuple(motion_fps),
             mode_probs=dict(mode_probs) if mode_probs else None,
+            f0_base_range_hz=[float(v) for v in f0_base_range_hz],
+            gain_range_db=[float(v) for v in gain_range_db],
         )
         digest = hashlib.sha256(json.dumps(self.options, sort_keys=True).encode()).hexdigest()[:12]
         self.root = Path(root).expanduser() / f"seed{seed}-{digest}"

@@ -62,9 +62,8 @@ PAUSE_RANGE_S = (0.3, 0.8)
 EDGE_PAUSE_RANGE_S = (0.2, 0.4)  # silence at the start and at the end of the file
 PHRASE_RANGE_S = (1.2, 3.0)
 MIN_PHRASE_S = 0.8
-F0_BASE_RANGE_HZ = (85.0, 230.0)  # a speaker's f0 base; CMU ARCTIC's female voice reaches 230 Hz and more
 F0_LIMITS_HZ = (75.0, 500.0)  # inside Praat's default pitch range (75 to 600 Hz), which the features use
-GAIN_RANGE_DB = (-6.0, 3.0)  # recording level per file (full scale is never reached: 0.6 * 1.41 < 1)
+MAX_GAIN_DB = 3.0  # a louder recording level could clip (the loudest vowel peaks at 0.6 of full scale)
 SYLLABLE_RATE_RANGE = (3.0, 6.0)  # syllables per second
 N_HARMONICS = 12
 BACKGROUND_NOISE = 2e-4  # sd of the noise floor, full scale = 1
@@ -127,8 +126,11 @@ POSE_SWAY_DEG = np.array([1.0, 1.5, 1.5, 0.5])  # idle sway added to each arm's 
 # Speech
 
 
-def _plan_speech(rng: np.random.Generator, duration_s: float) -> dict:
-    """Phrases, syllables, accents and the f0 base of one utterance of `duration_s` seconds."""
+def _plan_speech(
+    rng: np.random.Generator, duration_s: float, f0_base_range_hz: list[float], gain_range_db: list[float]
+) -> dict:
+    """Phrases, syllables, accents, the f0 base (uniform in `f0_base_range_hz`, Hz) and the recording level
+    (uniform in `gain_range_db`, dB) of one utterance of `duration_s` seconds."""
     end_limit = duration_s - rng.uniform(*EDGE_PAUSE_RANGE_S)
     spans = []
     t = rng.uniform(*EDGE_PAUSE_RANGE_S)
@@ -173,11 +175,11 @@ def _plan_speech(rng: np.random.Generator, duration_s: float) -> dict:
                 syllables=syllables,
             )
         )
-    f0_base = rng.uniform(*F0_BASE_RANGE_HZ)
+    f0_base = rng.uniform(*f0_base_range_hz)
     for phrase in phrases:
         phrase["f0_start_hz"] = f0_base * rng.uniform(1.05, 1.15)
         phrase["f0_end_hz"] = f0_base * rng.uniform(0.82, 0.9)
-    gain_db = rng.uniform(*GAIN_RANGE_DB)  # drawn last: the timings and accents above do not depend on it
+    gain_db = rng.uniform(*gain_range_db)  # drawn last: the timings and accents above do not depend on it
     return dict(duration_s=duration_s, f0_base_hz=f0_base, gain_db=gain_db, phrases=phrases)
 
 
@@ -390,7 +392,7 @@ def _write_utterance(folder: Path, split: str, file_id: int, position: int, para
         sample_rate=params["sample_rate"],
         bvh_fps=params["motion_fps"][position % len(params["motion_fps"])],
         mode_probs=params["mode_probs"],
-        **_plan_speech(rng, duration),
+        **_plan_speech(rng, duration, params["f0_base_range_hz"], params["gain_range_db"]),
     )
     _write_wav(
         folder / "speech" / f"audio{file_id}.wav",
@@ -422,12 +424,15 @@ def generate_corpus(
     sample_rate: int = 22050,
     motion_fps=(24, 100),
     mode_probs: dict[str, float] | None = None,
+    f0_base_range_hz=(85.0, 230.0),
+    gain_range_db=(-6.0, 3.0),
     progress: bool = True,
 ) -> Path:
     """Write the synthetic corpus to `root` (layout in the module docstring) and return root as a Path.
 
-    Durations are uniform in [min_duration_s, max_duration_s] seconds. The k-th file of each split has BVH
-    rate motion_fps[k % len(motion_fps)]. Each file depends only on (seed, id) and the parameters.
+    Durations are uniform in [min_duration_s, max_duration_s] seconds; each file's speaker has an f0 base
+    uniform in f0_base_range_hz (Hz) and its recording a level uniform in gain_range_db (dB). The k-th file
+    of each split has BVH rate motion_fps[k % len(motion_fps)]. Each file depends only on (seed, id) and the parameters.
     Atomic: built in a temporary sibling folder, then renamed to root. If root already holds a complete
     corpus with the same parameters, nothing is done. A root holding an older or different synthetic corpus
     (or an empty folder) is replaced; any other existing root raises FileExistsError.
@@ -442,6 +447,8 @@ def generate_corpus(
     motion_fps = [int(f) if float(f).is_integer() else float(f) for f in np.atleast_1d(motion_fps)]
     if not motion_fps or min(motion_fps) <= 0:
         raise ValueError(f"motion_fps must be one or more positive frame rates, got {motion_fps}")
+    f0_base_range_hz = _range(f0_base_range_hz, "f0_base_range_hz", F0_LIMITS_HZ[0], F0_LIMITS_HZ[1] / 2.0)
+    gain_range_db = _range(gain_range_db, "gain_range_db", -40.0, MAX_GAIN_DB)
     if int(sample_rate) != sample_rate or sample_rate < 8000:
         raise ValueError(f"sample_rate must be an integer of at least 8000 Hz, got {sample_rate}")
     params = dict(
@@ -455,6 +462,8 @@ def generate_corpus(
         sample_rate=int(sample_rate),
         motion_fps=motion_fps,
         mode_probs=true_mode_distribution(mode_probs),
+        f0_base_range_hz=f0_base_range_hz,
+        gain_range_db=gain_range_db,
     )
     params = json.loads(json.dumps(params))  # the form it takes in corpus.json, for comparison
     if _complete_corpus_parameters(root) == params:
@@ -481,6 +490,17 @@ def generate_corpus(
         if build.exists():
             shutil.rmtree(build)
     return root
+
+
+def _range(value, name: str, low: float, high: float) -> list[float]:
+    """[a, b] with low <= a <= b <= high, or one ValueError naming `name`."""
+    try:
+        a, b = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be two numbers [min, max], got {value!r}") from None
+    if not (low <= a <= b <= high):
+        raise ValueError(f"{name} must satisfy {low:g} <= min <= max <= {high:g}, got [{a:g}, {b:g}]")
+    return [a, b]
 
 
 def _replaceable(root: Path) -> bool:
