@@ -110,6 +110,9 @@ def test_other_parameters_replace_the_corpus_but_not_a_foreign_folder(tmp_path):
         (dict(min_duration_s=5.0, max_duration_s=4.0), "min_duration_s"),
         (dict(mode_probs={"left_middle": 1.0}), "left_middle"),
         (dict(motion_fps=()), "motion_fps"),
+        (dict(f0_base_range_hz=[200.0, 100.0]), r"f0_base_range_hz must satisfy 75 <= min <= max <= 250"),
+        (dict(f0_base_range_hz=[120.0]), r"f0_base_range_hz must be two numbers"),
+        (dict(gain_range_db=[0.0, 6.0]), r"gain_range_db must satisfy .* got \[0, 6\]"),
     ],
 )
 def test_bad_arguments_raise(tmp_path, bad, message):
@@ -283,3 +286,28 @@ def test_prosody_features_see_the_accents(corpus):
     assert (prosody[:, 3] > 0).mean() > 0.3  # voiced frames carry f0
     assert at[True][:, 3].mean() > at[False][:, 3].mean()  # higher log f0 at accents
     assert at[True][:, 0].mean() > at[False][:, 0].mean()  # and more energy
+
+
+def test_the_voice_range_and_the_recording_level_change_the_speech_and_not_the_plan(tmp_path):
+    """A file's phrases, accents and motion depend only on (seed, id); its speaker's f0 base and its level
+    are drawn from the voice settings, and the WAV scales with the level."""
+    common = dict(n_train=1, n_dev=0, n_test=0, max_duration_s=4.0, progress=False)
+    low = generate_corpus(
+        tmp_path / "low", f0_base_range_hz=[90.0, 90.0], gain_range_db=[-6.0, -6.0], **common
+    )
+    high = generate_corpus(tmp_path / "high", f0_base_range_hz=[200.0, 200.0], gain_range_db=[0, 0], **common)
+    plan_low, plan_high = (json.loads((c / "motion" / "gesture20.json").read_text()) for c in (low, high))
+    assert (plan_low["f0_base_hz"], plan_high["f0_base_hz"]) == (90.0, 200.0)
+    assert (plan_low["gain_db"], plan_high["gain_db"]) == (-6.0, 0.0)
+    strip = ("f0_base_hz", "gain_db", "f0_start_hz", "f0_end_hz")
+    for plan in (plan_low, plan_high):
+        plan.update(phrases=[{k: v for k, v in p.items() if k not in strip} for p in plan["phrases"]])
+        for key in strip[:2]:
+            plan.pop(key)
+    assert plan_low == plan_high
+    assert (low / "motion" / "gesture20.bvh").read_bytes() == (high / "motion" / "gesture20.bvh").read_bytes()
+    peak = []
+    for corpus in (low, high):
+        with wave.open(str(corpus / "speech" / "audio20.wav")) as f:
+            peak.append(np.abs(np.frombuffer(f.readframes(f.getnframes()), dtype="<i2")).max())
+    assert 0.4 < peak[0] / peak[1] < 0.6  # -6 dB: a factor 0.5 (the two voices' waveforms differ a little)
