@@ -395,7 +395,7 @@ def test_coverage_warning_names_each_feature_over_the_limit():
 
 
 def test_a_pure_high_tone_is_warned_about_naming_f0(tmp_path, capsys):
-    """A 500 Hz tone: f0 log(501) - 4 = 2.2 against the embedded corpus's highest 1.40 (220 Hz)."""
+    """A 500 Hz tone: f0 log(501) - 4 = 2.2 against the embedded corpus's highest 1.88 (about 420 Hz)."""
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
 
     t = np.arange(32000) / 16000
@@ -433,8 +433,8 @@ def test_speech_inside_the_training_range_gives_no_warning(tmp_path, capsys):
 
 # The figures the README gives for the shipped model on the CMU ARCTIC recordings (% of frames outside).
 ARCTIC_OUTSIDE = {
-    "arctic_a0007": {"energy": 0.0, "d_energy": 0.0, "dd_energy": 0.0, "f0": 0.0, "d_f0": 3.8, "dd_f0": 0.0},
-    "arctic_a0009": {"energy": 4.9, "d_energy": 0.0, "dd_energy": 0.0, "f0": 6.6, "d_f0": 9.8, "dd_f0": 1.6},
+    "arctic_a0007": {"energy": 0.0, "d_energy": 0.0, "dd_energy": 0.0, "f0": 0.0, "d_f0": 2.5, "dd_f0": 0.0},
+    "arctic_a0009": {"energy": 0.0, "d_energy": 0.0, "dd_energy": 0.0, "f0": 0.0, "d_f0": 0.0, "dd_f0": 0.0},
 }
 
 
@@ -442,7 +442,7 @@ def test_the_coverage_command_gives_the_readme_figures_on_the_cmu_arctic_recordi
     from conftest import REAL_DATA
 
     from gesture_lit.coverage import main as coverage_main
-    from gesture_lit.coverage import measure
+    from gesture_lit.coverage import measure, pooled
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
 
     folder = REAL_DATA / "cmu_arctic"
@@ -456,7 +456,9 @@ def test_the_coverage_command_gives_the_readme_figures_on_the_cmu_arctic_recordi
     assert measured == ARCTIC_OUTSIDE
     assert coverage_main([f"audio={folder}"]) == 0
     out = capsys.readouterr().out
-    assert "all 2 recordings (140 frames): energy 2.1 % (1 %)" in out and "d_f0 6.4 % (27 %)" in out
+    assert "all 2 recordings (140 frames): energy 0.0 % (0 %)" in out and "d_f0 1.4 % (8 %)" in out
+    # issue 16: at most 2 % of the real speech's frames outside the training range, for every feature
+    assert max(pooled(rows).outside.values()) <= 0.02
     assert coverage_main([f"audio={folder / 'missing.wav'}"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("coverage: ") and "missing.wav" in err[0]
