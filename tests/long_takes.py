@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gesture_lit.data.bvh import Bvh, load_bvh, save_bvh
+from gesture_lit.data.bvh import Bvh, BvhJoint, load_bvh, save_bvh
 from gesture_lit.data.synthetic import generate_corpus
 
 
@@ -25,13 +25,13 @@ def write_wav(path: Path, samples: np.ndarray, rate: int) -> None:
 
 
 def write_long_takes(
-    source: Path, n_takes: int = 2, per_take: int = 3, gap_s: float = 1.0, seed: int = 0
+    source: Path, n_takes: int = 2, per_take: int = 3, gap_s: float = 1.0, seed: int = 0, fps: float = 24
 ) -> list[tuple[np.ndarray, int, Bvh]]:
-    """Generate `n_takes * per_take` utterances (2-3 s, 24 fps BVH) under `source` and return each take as
+    """Generate `n_takes * per_take` utterances (2-3 s, BVH at `fps`) under `source` and return each take as
     (samples, sample rate, BVH): the utterances joined with `gap_s` of silence and the held last pose."""
     corpus = generate_corpus(
         source, n_train=n_takes * per_take, n_dev=0, n_test=0, seed=seed, min_duration_s=2.0,
-        max_duration_s=3.0, motion_fps=(24,), progress=False,
+        max_duration_s=3.0, motion_fps=(fps,), progress=False,
     )  # fmt: skip
     wavs = sorted((corpus / "speech").glob("*.wav"), key=lambda p: int(p.stem[5:]))
     takes = []
@@ -79,3 +79,26 @@ def with_node_names(folder: Path, target: Path, map_name: str) -> Path:
         elif path.suffix == ".wav":
             shutil.copy(path, target / path.name)
     return target
+
+
+def on_skeleton(bvh: Bvh, names: dict[str, str]) -> Bvh:
+    """`bvh` with the node names that `names` gives the paper's joints (a skeleton map of conf/skeletons.yaml).
+    Where the map names a joint for the head's End Site (ZEGGS's `HeadEnd`, GENEA 2022's `b_head_null`), that
+    node becomes a joint with three zero rotation channels and an End Site of its own, as in those skeletons;
+    the positions of every paper joint stay the same."""
+    new_index: dict[int, int] = {}  # node index in bvh -> in the result
+    joints, columns, start = [], [], 0
+    for k, joint in enumerate(bvh.joints):
+        block = bvh.motion[:, start : start + len(joint.channels)]
+        start += len(joint.channels)
+        parent = new_index[joint.parent] if joint.parent >= 0 else -1
+        name = names.get(joint.name, joint.name)
+        new_index[k] = len(joints)
+        if joint.end_site and joint.name in names and not name.endswith("_End"):
+            joints.append(BvhJoint(name, parent, joint.offset, ["Zrotation", "Xrotation", "Yrotation"]))
+            joints.append(BvhJoint(f"{name}_End", new_index[k], np.zeros(3), [], True))
+            columns.append(np.zeros((bvh.n_frames, 3)))
+        else:
+            joints.append(BvhJoint(name, parent, joint.offset, list(joint.channels), joint.end_site))
+            columns.append(block)
+    return Bvh(joints, bvh.frame_time, np.concatenate(columns, axis=1))

@@ -1,12 +1,15 @@
 """The public corpora's layouts as data= options over FolderCorpus (conf/data/genea2020.yaml, genea2022.yaml,
-beat.yaml, zeggs.yaml): tiny generated folders in each layout, each file's frame rate checked."""
+beat.yaml, zeggs.yaml): tiny generated folders in each layout, each file's frame rate checked, and long takes
+in each layout, frame rate and skeleton read end to end."""
 
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import compose_config
+from conftest import REPO_ROOT, compose_config
 from hydra.utils import instantiate
+from long_takes import on_skeleton, write_long_takes, write_wav
+from omegaconf import OmegaConf
 
 from gesture_lit.data.bvh import Bvh, BvhJoint, read_frame_rate, save_bvh
 
@@ -68,3 +71,57 @@ def test_a_missing_layout_folder_is_named(tmp_path):
     _, corpus = corpus_of("genea2020", tmp_path, tmp_path)
     with pytest.raises(FileNotFoundError, match=f"motion folder not found: {tmp_path / 'Motion'}"):
         corpus.splits()
+
+
+def prepared(overrides: list[str], tmp_path: Path):
+    """The data module `python train.py <overrides>` would build, prepared and set up."""
+    from gesture_lit.training import build_datamodule
+
+    return build_datamodule(compose_config(["data.progress=false", *overrides], tmp_path, tmp_path / "cache"))
+
+
+def features_by_name(module) -> dict[str, dict]:
+    return {
+        utterance.name: item
+        for split in ("train", "dev", "test")
+        for utterance, item in zip(getattr(module.splits, split), module.features[split], strict=True)
+    }
+
+
+@pytest.mark.parametrize("option", list(LAYOUTS))
+def test_long_takes_in_each_layout_on_its_skeleton_read_as_the_same_takes_with_the_papers_names(
+    option, tmp_path
+):
+    """End to end through each layout's config: three long takes written in its folders, at its frame rate, on
+    its skeleton's node names (the head's end a joint where that skeleton has one), cut at pauses, give the
+    same utterances, paper-joint positions and speech features as the same takes with the paper's names in
+    a flat folder (data=folder)."""
+    speech, motion, rate = LAYOUTS[option]
+    skeleton = OmegaConf.load(REPO_ROOT / "conf" / "data" / f"{option}.yaml").skeleton
+    names = OmegaConf.to_container(OmegaConf.load(REPO_ROOT / "conf" / "skeletons.yaml"))[skeleton]
+    takes = write_long_takes(tmp_path / "source", n_takes=3, per_take=2, fps=rate)
+    root, flat = tmp_path / option, tmp_path / "flat"
+    for k, (samples, sample_rate, bvh) in enumerate(takes):
+        fields = {"name": f"{k + 1}_speaker{k % 2}_take{k}", "speaker": str(k % 2 + 1)}
+        write_wav(root / speech.format(**fields), samples, sample_rate)
+        write_wav(flat / f"{fields['name']}.wav", samples, sample_rate)
+        (root / motion.format(**fields)).parent.mkdir(parents=True, exist_ok=True)
+        save_bvh(root / motion.format(**fields), on_skeleton(bvh, names))
+        save_bvh(flat / f"{fields['name']}.bvh", bvh)
+    if option in ("zeggs", "genea2022"):  # the head's end is a joint there
+        assert (
+            f"JOINT {names['Head_End']}"
+            in (root / motion.format(name="1_speaker0_take0", speaker="1")).read_text()
+        )
+
+    layout = prepared([f"data={option}", f"data.corpus.root={root}"], tmp_path / "a")
+    paper = prepared(
+        ["data=folder", f"data.corpus.root={flat}", f"data.corpus.motion_fps={rate}", "data.segment=pauses"],
+        tmp_path / "b",
+    )
+    assert list(layout.settings.joints) == [names[j] for j in paper.settings.joints]
+    ours, theirs = features_by_name(layout), features_by_name(paper)
+    assert len(ours) >= 6 and ours.keys() == theirs.keys()  # two utterances a take, cut at the pauses
+    for name, item in ours.items():
+        np.testing.assert_allclose(item["motion"], theirs[name]["motion"], atol=1e-3)
+        np.testing.assert_array_equal(item["speech"], theirs[name]["speech"])
