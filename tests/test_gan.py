@@ -277,3 +277,18 @@ def test_the_official_schedule_keeps_all_1_plus_k_discriminator_steps_on_one_bat
     assert same_state(official.discriminator.state_dict(), plain.discriminator.state_dict())
     assert same_state(official.discriminator.state_dict(), snapshots["after_d_steps"][-1])
     assert not same_state(official.discriminator.state_dict(), snapshots["after_d_steps"][0])
+
+
+def test_validation_draws_the_training_noise_whatever_the_evaluation_noise():
+    """The best checkpoint is picked by validation, and the unrolled CGAN and the Proposed rows share one
+    trained model: so validation noise follows train_noise (one vector per sequence here), while generation
+    follows eval_noise (Algorithm 2, a new vector every F frames)."""
+    model = tiny_gan(train_noise="repeat", eval_noise="variating", F=2, p_repeat=0.0)
+    batch = random_batch(2, max_len=8)
+    validation = model.validation_noise_for(batch, torch.Generator().manual_seed(0))
+    generation = model.noise_for(batch, torch.Generator().manual_seed(0))
+    assert validation.shape == (2, 3)  # "repeat": one vector per sequence, (B, noise_dim)
+    assert generation.shape == (2, 8, 3) and not torch.equal(generation[0, 0], generation[0, 2])  # chunks
+    trained_variating = tiny_gan(train_noise="variating", eval_noise="repeat", F=2, p_repeat=0.0)
+    noise = trained_variating.validation_noise_for(batch, torch.Generator().manual_seed(0))
+    assert noise.shape == (2, 8, 3) and not torch.equal(noise[0, 0], noise[0, 2])

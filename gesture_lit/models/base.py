@@ -71,14 +71,22 @@ class GestureModule(L.LightningModule):
         """Noise of the kind this model generates with at evaluation time; None for deterministic models."""
         return None
 
+    def validation_noise_for(self, batch: dict, generator: torch.Generator) -> torch.Tensor | None:
+        """Noise for dev validation. It must depend only on what is trained (not on how the model is evaluated
+        afterwards): the best checkpoint is chosen by validation, and runs that differ only in evaluation
+        settings share one trained model (`gesture_lit.store`). Default: `noise_for`."""
+        return self.noise_for(batch, generator)
+
     # -- validation ---------------------------------------------------------------------------------------
     def on_validation_epoch_start(self) -> None:
         self._val_outputs = []
 
     def validation_step(self, batch: dict, batch_idx: int) -> None:
         generator = torch.Generator().manual_seed(self.validation_seed + batch_idx)
-        first = self.generate(batch, self.noise_for(batch, generator))
-        second = self.generate(batch, self.noise_for(batch, generator)) if self.is_generative else first
+        first = self.generate(batch, self.validation_noise_for(batch, generator))
+        second = (
+            self.generate(batch, self.validation_noise_for(batch, generator)) if self.is_generative else first
+        )
         self._val_outputs.append(
             {
                 "generated": first.detach().cpu(),

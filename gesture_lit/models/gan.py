@@ -74,7 +74,9 @@ class GanModule(GestureModule):
             "kept" (fresh batches and noise, nothing restored: 1 + k lasting D steps per G step).
         gradient_clip: max gradient norm for both networks; None disables clipping.
         train_noise: noise kind during training ("repeat": one z per sequence, as in the paper).
-        eval_noise: noise kind for validation and generation ("variating" is Algorithm 2, the Proposed rows).
+        eval_noise: noise kind for generation and test ("variating" is Algorithm 2, the Proposed rows). Dev
+            validation, which picks the best checkpoint, uses `train_noise`: the unrolled CGAN and the
+            Proposed rows are one trained model, whichever of them trains it.
         F: Algorithm 2's chunk length, in frames at the data's frame rate (20 fps: F = 40 is 2 s), the config's
             `noise.F`: variating noise draws or repeats a vector every F frames.
         p_repeat: Algorithm 2's probability that a chunk repeats the previous chunk's vector.
@@ -185,6 +187,11 @@ class GanModule(GestureModule):
             generator=generator,
             max_len=batch["speech"].shape[1],
         )
+
+    def validation_noise_for(self, batch: dict, generator: torch.Generator) -> torch.Tensor:
+        """The training noise kind (`train_noise`), so that the checkpoint validation picks is the same for
+        every `eval_noise`, F and p_repeat (store entries are shared across them)."""
+        return self.noise_for(batch, generator, kind=self.hparams.train_noise)
 
     def generate(self, batch: dict, noise: torch.Tensor | None = None) -> torch.Tensor:
         """Scaled poses (B, T, pose_dim) for the batch's speech; noise of `eval_noise` kind drawn if None.
