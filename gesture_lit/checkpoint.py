@@ -170,16 +170,29 @@ def _model_from_state(state: dict, path: str | Path, target: str | None, evaluat
     return model.eval()
 
 
-def write_generation_checkpoint(source: str | Path, target: str | Path) -> Path:
+def write_generation_checkpoint(
+    source: str | Path, target: str | Path, evaluation_settings: dict | None = None
+) -> Path:
     """Copy of the checkpoint `source` with only what generation needs: the generator's weights (and their
-    moving average), hyper-parameters, config, scalers and skeleton; written atomically to `target`."""
+    moving average), hyper-parameters, config, scalers and skeleton; written atomically to `target`.
+    `evaluation_settings` (`EVALUATION_MODEL_KEYS` only) replace the stored ones, in the hyper-parameters and
+    the config's `model`: a run that reused a stored model (trained by another row, e.g. the unrolled CGAN
+    for a Proposed run) generates as that run was evaluated."""
+    evaluation_settings = {k: v for k, v in (evaluation_settings or {}).items() if v is not None}
     state = read_checkpoint(source)
-    load_model(source)  # it must load as it is
+    load_model(source, **evaluation_settings)  # it must load as it is
     kept = {k: v for k, v in state["state_dict"].items() if not k.startswith(TRAINING_ONLY_PREFIXES)}
+    hparams = current_names(dict(state.get("hyper_parameters") or {}))
+    hparams.update({k: v for k, v in evaluation_settings.items() if k in hparams})
+    config = state.get("config")
+    if isinstance(config, dict) and isinstance(config.get("model"), dict):
+        model = dict(config["model"])
+        model.update({k: v for k, v in evaluation_settings.items() if k in model})
+        config = {**config, "model": model}
     slim = {
         "state_dict": kept,
-        "hyper_parameters": state.get("hyper_parameters") or {},
-        "config": state.get("config"),
+        "hyper_parameters": hparams,
+        "config": config,
         "GestureDataModule": state.get("GestureDataModule"),
         "global_step": state.get("global_step"),
         GENERATION_ONLY: True,

@@ -143,3 +143,20 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line_without_torchs_advice(tmp_p
         assert not any(advice in message.lower() for advice in ("weights_only", "weights only", "\x1b"))
         assert main([f"ckpt={path}", f"audio={wav}", f"out={tmp_path / 'o'}", "video=false"]) == 2
         assert capsys.readouterr().err == f"generate: {message}\n"
+
+
+def test_a_generation_checkpoint_takes_the_evaluation_settings_of_the_run_that_ships_it(tmp_path):
+    """A Proposed run that reused the unrolled CGAN's stored model ships it generating as the run was
+    evaluated: the settings replace the stored ones in the hyper-parameters and in the config."""
+    from gesture_lit.checkpoint import read_checkpoint, write_generation_checkpoint
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    target = write_generation_checkpoint(
+        SHIPPED_CHECKPOINT, tmp_path / "g.ckpt", {"eval_noise": "repeat", "F": 20, "p_repeat": None}
+    )
+    state = read_checkpoint(target)
+    assert (state["hyper_parameters"]["eval_noise"], state["hyper_parameters"]["F"]) == ("repeat", 20)
+    assert (state["config"]["model"]["eval_noise"], state["config"]["model"]["F"]) == ("repeat", 20)
+    assert state["hyper_parameters"]["p_repeat"] == 0.5  # None: kept
+    model, _, _, _ = load_run(target)
+    assert (model.hparams.eval_noise, model.hparams.F) == ("repeat", 20)

@@ -24,6 +24,21 @@ SHIPPED_FACTS = Path(__file__).with_name("default.json")
 FACT_KEYS = ("row", "model", "seed", "iterations", "fit_seconds", "test", "ground_truth", "references")
 
 
+def evaluation_settings(run_folder: Path) -> dict:
+    """The run's own `EVALUATION_MODEL_KEYS` (model.eval_noise, F, p_repeat) from its .hydra/config.yaml;
+    none where the run folder has no config (its checkpoint's own settings then stand)."""
+    from omegaconf import OmegaConf
+
+    from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS
+
+    path = run_folder / ".hydra" / "config.yaml"
+    if not path.is_file():
+        return {}
+    config = OmegaConf.load(path)
+    model = config.get("model") or {}
+    return {k: OmegaConf.select(config, f"model.{k}") for k in EVALUATION_MODEL_KEYS if k in model}
+
+
 def ship(
     run_folder: str | Path,
     which: str | None = None,
@@ -53,7 +68,7 @@ def ship(
     if not source.is_file() and stored is not None:  # the store entry holds the checkpoint the run evaluated
         trained_in = Path(metrics.get("trained_in", stored.parent)).name
         source, source_name = stored, f"the evaluated checkpoint of {trained_in}"
-    write_generation_checkpoint(source, checkpoint)
+    write_generation_checkpoint(source, checkpoint, evaluation_settings(run_folder))
     facts = {
         # task_name only names the run folder: the command that trains the same model leaves it out.
         "command": " ".join(["python train.py", *(o for o in overrides if not o.startswith("task_name="))]),
