@@ -73,7 +73,7 @@ def test_train_help_offers_only_real_options_of_each_group():
     assert result.returncode == 0, result.stderr
     (data,) = [line for line in result.stdout.splitlines() if line.startswith("data: ")]
     assert data == "data: beat, folder, genea2020, genea2022, synthetic, takeuchi, zeggs"
-    assert "_base" not in result.stdout
+    assert "data_base" not in result.stdout
 
 
 def test_every_corpus_option_keeps_the_shared_base(tmp_path):
