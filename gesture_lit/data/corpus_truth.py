@@ -5,7 +5,8 @@ Every file of the embedded corpus (`gesture_lit.data.synthetic`, which draws mot
 bvh_fps, mode_probs, f0_base_hz, gain_db (the recording level, dB; from version 2 on), and phrases: start_s,
 end_s, f0_start_hz, f0_end_hz, mode, and syllables: onset_s, end_s, nucleus_s (vowel centre), accented,
 loudness (0 to 1), f0_rise (accent f0 factor, 1 if unaccented), unvoiced_s (length of the fricative onset, 0 if
-none). Times in seconds from the start of the file. The evaluation (mode coverage, speech timing) reads the truth from there.
+none). Times in seconds from the start of the file. The evaluation (mode coverage, speech timing) reads the
+truth from there.
 
 Mode classification rule (`classify_phrase_modes`, used for "mode coverage"). Positions in file units
 (centimetres), y up. For each phrase and each side, take the median over the phrase's frames of the wrist
