@@ -6,6 +6,7 @@ import wave
 import numpy as np
 import parselmouth
 import pytest
+from long_takes import read_wav
 
 from gesture_lit.data.bvh import load_bvh, resample, save_bvh
 from gesture_lit.data.corpus_truth import (
@@ -306,8 +307,5 @@ def test_the_voice_range_and_the_recording_level_change_the_speech_and_not_the_p
             plan.pop(key)
     assert plan_low == plan_high
     assert (low / "motion" / "gesture20.bvh").read_bytes() == (high / "motion" / "gesture20.bvh").read_bytes()
-    peak = []
-    for corpus in (low, high):
-        with wave.open(str(corpus / "speech" / "audio20.wav")) as f:
-            peak.append(np.abs(np.frombuffer(f.readframes(f.getnframes()), dtype="<i2")).max())
+    peak = [np.abs(read_wav(corpus / "speech" / "audio20.wav")[0]).max() for corpus in (low, high)]
     assert 0.4 < peak[0] / peak[1] < 0.6  # -6 dB: a factor 0.5 (the two voices' waveforms differ a little)

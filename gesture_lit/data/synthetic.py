@@ -432,7 +432,8 @@ def generate_corpus(
 
     Durations are uniform in [min_duration_s, max_duration_s] seconds; each file's speaker has an f0 base
     uniform in f0_base_range_hz (Hz) and its recording a level uniform in gain_range_db (dB). The k-th file
-    of each split has BVH rate motion_fps[k % len(motion_fps)]. Each file depends only on (seed, id) and the parameters.
+    of each split has BVH rate motion_fps[k % len(motion_fps)]. Each file depends only on (seed, id) and the
+    parameters.
     Atomic: built in a temporary sibling folder, then renamed to root. If root already holds a complete
     corpus with the same parameters, nothing is done. A root holding an older or different synthetic corpus
     (or an empty folder) is replaced; any other existing root raises FileExistsError.
