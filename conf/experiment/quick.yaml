@@ -21,8 +21,11 @@ gan:
   # (the same test KDE to the digit, seeds 0 and 1; README, "The default run").
   ema_decay: 0.995
   # paper: 0. Without it G ignored its noise and speech (a still pose, dev KDE -1.5e5); with it G follows
-  # the phrases from 100 iterations on (dev KDE -178 at 100, -64 at 300).
-  variety_weight: 5.0
+  # the phrases from 100 iterations on. 5 (before) pulled the samples towards the middle of the modes (wrists
+  # halfway between "low" and "high", where real motion never is); 1 keeps the learning and the modes: dev KDE
+  # (corpus v2, one vector per sequence) -56.4 / -55.5 / -87.3 against -82.5 / -76.1 / -109.9 (training
+  # seeds 0-2, 5 generation seeds each); 0.5 had not learnt by 300 iterations (README, "The quick preset").
+  variety_weight: 1.0
   variety_samples: 4
   # paper: false. D sees each pose dimension standardised, so the head's and spine's sway (~1 % of the wrists'
   # range under the shared scale) is visible to it: dev KDE -61.9 vs -72.0 over 3 seeds (worst seed -66 vs -84).
