@@ -1,5 +1,5 @@
 # Entry config of train.py. Compose with groups, e.g.
-#   python train.py                                  # the proposed model (Proposed (F=40)**)
+#   python train.py                                  # the unrolled CGAN, one z per sequence (Unrolled-CGAN*)
 #   python train.py model=unrolled_cgan seed=3       # cgan | unrolled_cgan | proposed | baseline
 #   python train.py -m noise.F=20,30,40,50,60        # the Proposed rows, one trained model
 #   python train.py data=takeuchi data.corpus.root=/data/takeuchi experiment=paper
@@ -8,9 +8,11 @@ defaults:
   - paths: default
   - hydra: default
   - data: synthetic
-  # The proposed model: the unrolled CGAN generating with variating noise (Algorithm 2). On dev it beat the
-  # same generator's one-z-per-utterance samples in 2 of 3 seeds (3-seed mean -72 vs -112; README).
-  - model: proposed
+  # The unrolled CGAN generating with one z per sequence (Algorithm 1). On corpus v2's dev split it beat the
+  # same generators' variating-noise samples (model=proposed, Algorithm 2, F = 40) in each of 3 training seeds,
+  # with the quick preset as it was and as it is (3-seed dev KDE -89.5 vs -132.5 before, -66.4 vs -92.7 after; README,
+  # "The default run"). On corpus v1 the proposed model had won 2 of 3 seeds, and was the default.
+  - model: unrolled_cgan
   - noise: repeat
   - trainer: cpu
   - logger: tensorboard

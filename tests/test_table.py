@@ -157,7 +157,7 @@ def test_a_row_whose_only_job_was_killed_is_missing_with_the_reason(tmp_path):
         (["model=proposed", "noise=variating", "noise.F=30"], "Proposed (F=30)**"),
         (["model=proposed"], "Proposed (F=40)**"),
         (["model=unrolled_cgan", "noise=variating", "noise.F=50"], "Proposed (F=50)**"),
-        (["experiment=tiny"], "Proposed (F=40)**"),  # train.yaml's default model
+        (["experiment=tiny"], "Unrolled-CGAN*"),  # conf/train.yaml's model: the unrolled CGAN, one z per sequence  # train.yaml's default model
         (["model=cgan", "noise=variating", "noise.F=20"], "CGAN (F=20)**"),
         (["model=my_gan"], "model=my_gan"),
     ],
@@ -172,7 +172,7 @@ def test_the_row_is_derived_from_the_overrides_when_metrics_lacks_it(tmp_path, o
 
 
 def test_what_the_overrides_leave_out_is_read_from_conf(tmp_path, monkeypatch):
-    assert table.train_default("model") == "proposed" and table.train_default("noise") == "repeat"
+    assert table.train_default("model") == "unrolled_cgan" and table.train_default("noise") == "repeat"
     assert table.default_F("variating") == table.default_F("repeat") == "40"  # conf/noise/*.yaml's F
     # a job's missing noise.F is its noise option's F, where it names none train.yaml's noise option's
     (tmp_path / "noise").mkdir()
@@ -194,7 +194,7 @@ ROWS_OF_OVERRIDES = [
     (["model=unrolled_cgan"], "Unrolled-CGAN*"),
     (["model=proposed", "noise.F=30"], "Proposed (F=30)**"),
     (["model=unrolled_cgan", "noise=variating", "noise.F=50"], "Proposed (F=50)**"),
-    (["experiment=tiny"], "Proposed (F=40)**"),
+    (["experiment=tiny"], "Unrolled-CGAN*"),  # conf/train.yaml's model: the unrolled CGAN, one z per sequence
     (["model=cgan", "noise=variating", "noise.F=20"], "CGAN (F=20)**"),
 ]
 

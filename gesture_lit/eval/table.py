@@ -208,7 +208,7 @@ def override_values(overrides: list[str]) -> dict[str, str]:
 
 
 def train_default(group: str) -> str:
-    """The option of config group `group` that conf/train.yaml's defaults list chooses (model -> "proposed"):
+    """The option of config group `group` that conf/train.yaml's defaults list chooses (model -> "unrolled_cgan"):
     what a job ran with where its overrides name none."""
     path = CONFIG_DIR / "train.yaml"
     try:
