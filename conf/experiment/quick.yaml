@@ -24,7 +24,7 @@ gan:
   # the phrases from 100 iterations on. 5 (before) pulled the samples towards the middle of the modes (wrists
   # halfway between "low" and "high", where real motion never is); 1 keeps the learning and the modes: dev KDE
   # (corpus v2, one vector per sequence) -56.4 / -55.5 / -87.3 against -82.5 / -76.1 / -109.9 (training
-  # seeds 0-2, 5 generation seeds each); 0.5 had not learnt by 300 iterations (README, "The quick preset").
+  # seeds 0-2, 5 generation seeds each); 0.5 gave -66.1 for seed 0 (README, "The quick preset").
   variety_weight: 1.0
   variety_samples: 4
   # paper: false. D sees each pose dimension standardised, so the head's and spine's sway (~1 % of the wrists'
