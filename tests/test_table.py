@@ -157,7 +157,7 @@ def test_a_row_whose_only_job_was_killed_is_missing_with_the_reason(tmp_path):
         (["model=proposed", "noise=variating", "noise.F=30"], "Proposed (F=30)**"),
         (["model=proposed"], "Proposed (F=40)**"),
         (["model=unrolled_cgan", "noise=variating", "noise.F=50"], "Proposed (F=50)**"),
-        (["experiment=tiny"], "Unrolled-CGAN*"),  # conf/train.yaml's model: the unrolled CGAN, one z per sequence  # train.yaml's default model
+        (["experiment=tiny"], "Unrolled-CGAN*"),  # train.yaml's default model
         (["model=cgan", "noise=variating", "noise.F=20"], "CGAN (F=20)**"),
         (["model=my_gan"], "model=my_gan"),
     ],
@@ -194,7 +194,7 @@ ROWS_OF_OVERRIDES = [
     (["model=unrolled_cgan"], "Unrolled-CGAN*"),
     (["model=proposed", "noise.F=30"], "Proposed (F=30)**"),
     (["model=unrolled_cgan", "noise=variating", "noise.F=50"], "Proposed (F=50)**"),
-    (["experiment=tiny"], "Unrolled-CGAN*"),  # conf/train.yaml's model: the unrolled CGAN, one z per sequence
+    (["experiment=tiny"], "Unrolled-CGAN*"),  # train.yaml's default model: the unrolled CGAN
     (["model=cgan", "noise=variating", "noise.F=20"], "CGAN (F=20)**"),
 ]
 
