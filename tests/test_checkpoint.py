@@ -104,12 +104,15 @@ def test_a_checkpoint_written_before_a_rename_loads_under_todays_names(checkpoin
         assert torch.equal(a, b)
 
 
-def test_the_shipped_model_loads_with_its_chunk_length():
+def test_the_shipped_model_generates_as_the_default_run_does(tmp_path):
+    """The shipped model is the default run's: its noise settings are what `python train.py` composes."""
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
 
     model, config, _, _ = load_run(SHIPPED_CHECKPOINT)
-    assert (model.hparams.eval_noise, model.hparams.F, model.hparams.p_repeat) == ("variating", 40, 0.5)
-    assert config["noise"]["F"] == 40
+    default = compose_config([], tmp_path, tmp_path / "cache").model
+    settings = (model.hparams.eval_noise, model.hparams.F, model.hparams.p_repeat)
+    assert settings == (default.eval_noise, default.F, default.p_repeat)
+    assert config["noise"]["F"] == default.F
 
 
 def test_a_run_with_every_model_option_saves_a_checkpoint_that_loads_as_data(tmp_path, shared_cache):
