@@ -1,7 +1,8 @@
 """The trained-model store: runs that would train the same weights train them once.
 
 Every run's training signature (`training_signature`: a digest of the config without the keys that only
-change how a trained model is evaluated, `EVALUATION_ONLY_KEYS`, plus `TRAINING_CODE_VERSION`) names an
+change how a trained model is evaluated, `EVALUATION_ONLY_KEYS`, plus `TRAINING_CODE_VERSION`; a corpus root
+inside `paths.cache_dir` enters relative to it, so clones of the repository share signatures) names an
 entry `<paths.log_dir>/trained/<signature>/`: `model.ckpt` (the checkpoint the training run evaluated) and
 `done.json` (the facts of that training), written once training has finished; `<signature>.lock` beside it
 is held while an entry is looked up or trained, so parallel sweep jobs with one signature train once
@@ -77,6 +78,7 @@ TRAINING_CODE_VERSION = 3  # 3: unroll_style=official no longer restores D (issu
 def training_signature(cfg: DictConfig) -> str:
     """A digest of everything that determines the trained weights (data, model, training, seed, code version)."""
     tree = OmegaConf.to_container(cfg, resolve=True)
+    _corpus_root_within_cache(tree)
     model = tree.get("model") or {}
     # Trained with Algorithm 2's noise, its chunk length F and repeat probability shape the weights.
     trained_with = (
@@ -109,6 +111,27 @@ def training_signature(cfg: DictConfig) -> str:
     tree["training_code_version"] = TRAINING_CODE_VERSION
     tree["evaluated_checkpoint"] = cfg.get("eval", {}).get("checkpoint", "last")  # what the store keeps
     return hashlib.sha256(json.dumps(tree, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+# How a corpus root inside paths.cache_dir enters a signature: relative to it, after this marker.
+CACHE_DIR_MARKER = "<paths.cache_dir>"
+
+
+def _corpus_root_within_cache(tree: dict) -> None:
+    """Write data.corpus.root relative to paths.cache_dir where it lies inside it (the embedded corpus, generated
+    there from its own settings): the same corpus trains the same model in any clone of the repository, while
+    two real corpora in different folders stay two signatures."""
+    corpus = (tree.get("data") or {}).get("corpus")
+    cache_dir = (tree.get("paths") or {}).get("cache_dir")
+    if (
+        not isinstance(corpus, dict)
+        or not isinstance(corpus.get("root"), str)
+        or not isinstance(cache_dir, str)
+    ):
+        return
+    root, cache = Path(corpus["root"]).resolve(), Path(cache_dir).resolve()
+    if root.is_relative_to(cache):
+        corpus["root"] = f"{CACHE_DIR_MARKER}/{root.relative_to(cache).as_posix()}"
 
 
 # metrics.json's "checkpoint_source" of a run that reused a stored model: this prefix, then the store entry,

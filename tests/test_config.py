@@ -42,6 +42,23 @@ def test_the_chunk_length_is_part_of_the_training_signature_only_when_training_u
     assert signature("model.train_noise=variating") != signature("noise.F=40")
 
 
+def test_the_embedded_corpus_trains_one_signature_wherever_the_repository_is(tmp_path):
+    from gesture_lit.store import training_signature
+
+    def signature(folder, *overrides):
+        return training_signature(compose_config(list(overrides), folder, folder / "cache"))
+
+    # two clones: the embedded corpus lies in each clone's own cache, and is the same corpus
+    assert signature(tmp_path / "clone_a") == signature(tmp_path / "clone_b")
+    # real corpora in two folders outside the cache are two corpora
+    real = "data=folder"
+    assert signature(tmp_path, real, f"data.corpus.root={tmp_path}/a") != signature(
+        tmp_path, real, f"data.corpus.root={tmp_path}/b"
+    )
+    # and a different embedded corpus is a different signature
+    assert signature(tmp_path / "clone_a", "data.corpus.seed=1") != signature(tmp_path / "clone_a")
+
+
 def test_ablation_runs_name_their_table_rows(tmp_path):
     from types import SimpleNamespace
 
