@@ -33,13 +33,14 @@ gan:
   mode_seeking_weight: 0.0  # 1.0 kept D alive but made samples 3-6x as spread as the real motion (dev -80 to -105)
 data:
   train_crop_frames: 60  # paper: whole sequences; 3 s crops make an iteration ~4x cheaper
+                         # (40, 2 s: dev -67.8 / -87.0 / -63.2 over seeds 0-2, against -56.4 / -55.5 / -87.3)
   motion_scaling: shared_range  # paper: per dimension; see gesture_lit/data/datamodule.py MinMaxScaler
 trainer:
   # iterations; paper: 1000. With the options above dev KDE peaked at 200-300 iterations (3 seeds: -64, -58,
   # -47 to -52; one validation seed) and then swung: -253 and -11,670 at 400, -1,839 .. -3,102 at 500-700
   # (README, "The quick preset").
   max_steps: 300
-  val_check_interval: 100
+  val_check_interval: 100  # 50: more checkpoints to choose from, dev -54.1 / -82.2 / -80.1 (seeds 0-2; README)
 eval:
   checkpoint: best       # paper: last. The best dev KDE of the validations (every 100 iterations)
 baseline:
