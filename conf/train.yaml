@@ -115,6 +115,9 @@ eval:
   # extra rows): the embedded corpus's true sampler (its own generator: the achievable ceiling) and real
   # training motion assigned to the test speech at random (what a KDE gain that ignores speech looks like).
   references: true
+  # Where those references' scores are kept (one JSON file per data, seeds and metric settings: they never
+  # depend on the model, and every job of a Table 1 sweep scored them again, ~2 min each); null: always score.
+  references_cache: ${paths.cache_dir}/references
   # The field's standard gesture metrics beside the KDE (FGD, beat consistency, L1 diversity, CCA) for the
   # test split, every reference row and each dev validation (TensorBoard val/fgd, val/bc): the settings are
   # conf/metrics/standard.yaml's (put here by the defaults list above); eval.gesture_metrics=null turns them off.

@@ -25,11 +25,11 @@ from omegaconf import DictConfig, OmegaConf
 from gesture_lit.atomic import atomic_open, write_json_atomic
 from gesture_lit.checkpoint import carry_checkpoints, read_checkpoint
 from gesture_lit.eval.evaluate import (
+    cached_reference_scores,
     evaluate_model,
     ground_truth_kde,
     prepare_gesture_metrics,
     reference_bandwidth,
-    reference_scores,
     speed_histogram_figures,
 )
 from gesture_lit.eval.table import row_name
@@ -347,7 +347,9 @@ def train(cfg: DictConfig) -> dict:
         **facts,
         "test": evaluate_model(model, datamodule, "test", seeds, bandwidth, gesture_metrics),
         "ground_truth": ground_truth_kde(datamodule, "test", bandwidth, gesture_metrics),
-        "references": reference_scores(datamodule, "test", seeds, bandwidth, gesture_metrics)
+        "references": cached_reference_scores(
+            cfg.eval.get("references_cache"), datamodule, "test", seeds, bandwidth, gesture_metrics
+        )
         if cfg.eval.get("references")
         else {},
         "checkpoints": sorted(str(p) for p in (output_dir / "checkpoints").glob("*.ckpt")),

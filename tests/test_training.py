@@ -286,3 +286,42 @@ def test_sample_distances_are_the_validation_and_the_evaluation_formulas():
     )
     assert several["noise_spread"] == one["noise_spread"]
     assert sample_distances([first], real)["noise_spread"] == 0.0
+
+
+def test_reference_scores_are_kept_per_data_and_settings_and_read_back(tmp_path, shared_cache, monkeypatch):
+    from conftest import compose_config
+
+    import gesture_lit.eval.evaluate as evaluate
+    from gesture_lit.training import build_datamodule
+
+    datamodule = build_datamodule(
+        compose_config(["experiment=tiny", "data.progress=false"], tmp_path, shared_cache)
+    )
+    computed = []
+    original = evaluate.reference_scores
+
+    def counting(*args, **kwargs):
+        computed.append(args[2] if len(args) > 2 else kwargs.get("seeds"))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(evaluate, "reference_scores", counting)
+    cache = tmp_path / "references"
+    first = evaluate.cached_reference_scores(cache, datamodule, "test", [0, 1], 0.5)
+    again = evaluate.cached_reference_scores(cache, datamodule, "test", [0, 1], 0.5)
+    assert len(computed) == 1 and again == first  # read back, not scored again
+    assert set(first) == {"true_sampler", "mismatched_real_motion"}
+    assert first["mismatched_real_motion"]["kde_mean"] == pytest.approx(
+        original(datamodule, "test", [0, 1], 0.5)["mismatched_real_motion"]["kde_mean"]
+    )
+    # other seeds or another fixed bandwidth are other references
+    evaluate.cached_reference_scores(cache, datamodule, "test", [0, 2], 0.5)
+    evaluate.cached_reference_scores(cache, datamodule, "test", [0, 1], 0.6)
+    assert len(computed) == 3 and len(list(cache.glob("*.json"))) == 3
+    # an entry that does not read is scored again and rewritten
+    entry = cache / f"{evaluate.references_key(datamodule, 'test', [0, 1], 0.5)}.json"
+    entry.write_text('{"true_sampler": ')
+    assert evaluate.cached_reference_scores(cache, datamodule, "test", [0, 1], 0.5) == first
+    assert len(computed) == 4 and json.loads(entry.read_text()) == first
+    # no cache folder: always scored
+    evaluate.cached_reference_scores(None, datamodule, "test", [0, 1], 0.5)
+    assert len(computed) == 5

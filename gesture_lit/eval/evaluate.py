@@ -8,19 +8,22 @@ dynamics, diversity; on the embedded corpus mode coverage and speech timing) and
 `gesture_lit.eval.standard.GestureMetrics`, the field's standard metrics (FGD, beat consistency, L1 diversity,
 CCA; "gesture_metrics"). `evaluate_model` generates with
 a model and scores; `reference_scores` scores what brackets a model (the corpus's true sampler, and real
-motion assigned to the wrong speech). A new metric goes into `score_samples` (or `motion_measures`) and is
+motion assigned to the wrong speech; `cached_reference_scores` keeps them per data and settings). A new metric goes into `score_samples` (or `motion_measures`) and is
 then reported for every model and reference. `sample_distances` (squared error, noise and real spread) is
 shared with dev-set validation (`gesture_lit.models.base`), so both compute them alike.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 import torch
 
+from gesture_lit.atomic import write_json_atomic
 from gesture_lit.data.corpus_truth import accent_times, classify_phrase_modes, phrase_intervals
 from gesture_lit.data.synthetic import sample_motion
 from gesture_lit.eval.kde import average_scores, kde_log_density, kde_log_likelihood, select_bandwidth
@@ -327,6 +330,80 @@ def reference_scores(
         mismatched, real, datamodule, split, fixed_bandwidth, gesture_metrics
     )
     return references
+
+
+# Part of every cached reference score's key: bump it when a change to the scoring changes what the same data
+# and settings score (cache entries of the old code are then not read).
+REFERENCES_CODE_VERSION = 1
+
+
+def references_key(
+    datamodule,
+    split: str,
+    seeds: Sequence[int],
+    fixed_bandwidth: float | None = None,
+    gesture_metrics=None,
+) -> str:
+    """A digest of everything `reference_scores` reads: the training and split features (every array), the
+    split's real motion in file units, the corpus truth of the split, the skeleton, the seeds, the fixed
+    bandwidth, the standard metrics' settings and extractor, and `REFERENCES_CODE_VERSION`."""
+    digest = hashlib.sha256()
+
+    def add(value) -> None:
+        if isinstance(value, np.ndarray):
+            digest.update(f"{value.dtype}{value.shape}".encode())
+            digest.update(np.ascontiguousarray(value).tobytes())
+        else:
+            digest.update(json.dumps(value, sort_keys=True, default=repr).encode())
+
+    add([REFERENCES_CODE_VERSION, split, [int(s) for s in seeds], fixed_bandwidth, list(datamodule.parents)])
+    for name in ("train", split):
+        for item in datamodule.features[name]:
+            for key in sorted(item):
+                add(key)
+                value = item[key]
+                add(value.numpy() if isinstance(value, torch.Tensor) else value)
+    for motion in real_split(_split_loader(datamodule, split), datamodule.unscale_motion):
+        add(motion)
+    add(corpus_plans(datamodule.splits[split]))
+    if gesture_metrics is not None and gesture_metrics.ready:
+        add(gesture_metrics.extractor_facts())
+        add([gesture_metrics.sigma_s, gesture_metrics.prominence, gesture_metrics.onset_height])
+        add([gesture_metrics.onset_gap_s, repr(gesture_metrics.fgd_settings)])
+    return digest.hexdigest()[:16]
+
+
+def cached_reference_scores(
+    cache_dir: str | Path | None,
+    datamodule,
+    split: str = "test",
+    seeds: Sequence[int] = (0, 1, 2, 3, 4),
+    fixed_bandwidth: float | None = None,
+    gesture_metrics=None,
+) -> dict:
+    """`reference_scores`, read from `<cache_dir>/<references_key>.json` where an earlier run wrote them (they
+    depend on the data and settings only, never on a model: every job of a Table 1 sweep scores the same
+    references) and written there otherwise. A missing or unreadable entry is computed again; cache_dir None
+    always computes. The entry is JSON, read as data. Both paths return the JSON form (string keys)."""
+    if cache_dir is None:
+        return json.loads(
+            json.dumps(reference_scores(datamodule, split, seeds, fixed_bandwidth, gesture_metrics))
+        )
+    path = (
+        Path(cache_dir) / f"{references_key(datamodule, split, seeds, fixed_bandwidth, gesture_metrics)}.json"
+    )
+    try:
+        cached = json.loads(path.read_text())
+    except (OSError, ValueError):
+        cached = None
+    if isinstance(cached, dict) and "mismatched_real_motion" in cached:
+        return cached
+    scores = json.loads(
+        json.dumps(reference_scores(datamodule, split, seeds, fixed_bandwidth, gesture_metrics))
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(path, scores)
+    return scores
 
 
 def reference_bandwidth(datamodule, split: str = "test", seeds: Sequence[int] = (0, 1, 2, 3, 4)) -> float:
