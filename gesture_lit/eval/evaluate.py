@@ -8,8 +8,8 @@ dynamics, diversity; on the embedded corpus mode coverage and speech timing) and
 `gesture_lit.eval.standard.GestureMetrics`, the field's standard metrics (FGD, beat consistency, L1 diversity,
 CCA; "gesture_metrics"). `evaluate_model` generates with
 a model and scores; `reference_scores` scores what brackets a model (the corpus's true sampler, and real
-motion assigned to the wrong speech; `cached_reference_scores` keeps them per data and settings). A new metric goes into `score_samples` (or `motion_measures`) and is
-then reported for every model and reference. `sample_distances` (squared error, noise and real spread) is
+motion assigned to the wrong speech; `cached_reference_scores` keeps them per data and settings). A new metric
+goes into `score_samples` (or `motion_measures`) and is then reported for every model and reference. `sample_distances` (squared error, noise and real spread) is
 shared with dev-set validation (`gesture_lit.models.base`), so both compute them alike.
 """
 
@@ -385,24 +385,23 @@ def cached_reference_scores(
     depend on the data and settings only, never on a model: every job of a Table 1 sweep scores the same
     references) and written there otherwise. A missing or unreadable entry is computed again; cache_dir None
     always computes. The entry is JSON, read as data. Both paths return the JSON form (string keys)."""
+
+    def score() -> dict:
+        scores = reference_scores(datamodule, split, seeds, fixed_bandwidth, gesture_metrics)
+        return json.loads(json.dumps(scores))  # the form an entry reads back in
+
     if cache_dir is None:
-        return json.loads(
-            json.dumps(reference_scores(datamodule, split, seeds, fixed_bandwidth, gesture_metrics))
-        )
-    path = (
-        Path(cache_dir) / f"{references_key(datamodule, split, seeds, fixed_bandwidth, gesture_metrics)}.json"
-    )
+        return score()
+    key = references_key(datamodule, split, seeds, fixed_bandwidth, gesture_metrics)
+    path = Path(cache_dir) / f"{key}.json"
     try:
         cached = json.loads(path.read_text())
     except (OSError, ValueError):
         cached = None
     if isinstance(cached, dict) and "mismatched_real_motion" in cached:
         return cached
-    scores = json.loads(
-        json.dumps(reference_scores(datamodule, split, seeds, fixed_bandwidth, gesture_metrics))
-    )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(path, scores)
+    scores = score()
+    write_json_atomic(path, scores)  # creates the folder
     return scores
 
 
