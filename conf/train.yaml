@@ -74,6 +74,10 @@ gan:
   # D sees the poses as G makes them, where under a shared scale (data.motion_scaling) the head's and spine's
   # sway is ~1 % of the wrists' range and D cannot tell a still head from a swaying one.
   discriminator_standardize: false
+  # Both learning rates over the run: constant (paper) or cosine (from lr and lr_generator at the first
+  # iteration to 0 at the last, trainer.max_steps; gesture_lit/models/gan.py learning_rate_factor). In the quick
+  # preset cosine slowed the learning still going on at 300 iterations (dev -452 against -87; README, sixth round).
+  lr_schedule: constant
 
 # Deterministic baseline schedule (experiment presets set it).
 baseline:

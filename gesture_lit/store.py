@@ -74,6 +74,11 @@ SHARED_SECTIONS = ("net", "gan", "baseline")
 # trains (stored models of the old code are then not reused).
 TRAINING_CODE_VERSION = 3  # 3: unroll_style=official no longer restores D (issue 14)
 
+# Model keys added after models were stored: key -> (the value that trains exactly what the code trained before
+# the key existed, the keys that mean nothing at that value). At that value they leave the signature, so the
+# stored models stay valid (a constant learning rate has no schedule length).
+MODEL_KEYS_ADDED_LATER = {"lr_schedule": ("constant", ("lr_schedule_iterations",))}
+
 
 def training_signature(cfg: DictConfig) -> str:
     """A digest of everything that determines the trained weights (data, model, training, seed, code version)."""
@@ -104,6 +109,11 @@ def training_signature(cfg: DictConfig) -> str:
     if data.get("segment", "none") == "none":  # files not cut: the cutting settings change nothing
         for key in [k for k in data if k.startswith("segment")]:
             data.pop(key)
+    # at its neutral value a key added later trains what came before it
+    for key, (neutral, meaningless) in MODEL_KEYS_ADDED_LATER.items():
+        if model.get(key) == neutral:
+            for unused in (key, *meaningless):
+                model.pop(unused, None)
     for section in SHARED_SECTIONS:  # resolved into the model's own keys above; the rest is other models'
         tree.pop(section, None)
     if trained_with:

@@ -14,6 +14,7 @@ def test_paper_preset_turns_every_deviation_off(tmp_path):
     assert cfg.gan.unroll_steps == 10 and cfg.gan.gradient_clip is None
     assert cfg.data.train_crop_frames is None and cfg.data.motion_scaling == "per_dimension"
     assert cfg.eval.checkpoint == "last"
+    assert cfg.model.lr_schedule == "constant"
     assert cfg.baseline.lr_autoencoder == 1e-4  # Kucherenko et al.'s
 
 
@@ -25,6 +26,21 @@ def test_model_options_reach_the_model_config(tmp_path):
     )
     assert cfg.model.skeleton_output is True and cfg.model.ema_decay == 0.99
     assert cfg.model.variety_weight == 2 and cfg.model.lr_generator == 3e-4
+
+
+def test_a_learning_rate_schedule_is_part_of_the_signature_and_a_constant_rate_keeps_the_old_one(tmp_path):
+    from gesture_lit.store import training_signature
+
+    def signature(*overrides):
+        return training_signature(compose_config(list(overrides), tmp_path, tmp_path / "cache"))
+
+    constant = signature()
+    cosine = signature("gan.lr_schedule=cosine")
+    assert cosine != constant != signature("gan.lr_schedule=cosine", "trainer.max_steps=200") != cosine
+    # a constant rate has no schedule length: the signature is the one before the option existed
+    cfg = compose_config([], tmp_path, tmp_path / "cache")
+    del cfg.model.lr_schedule, cfg.model.lr_schedule_iterations
+    assert training_signature(cfg) == constant
 
 
 def test_the_chunk_length_is_part_of_the_training_signature_only_when_training_uses_it(tmp_path):

@@ -172,6 +172,28 @@ def test_bad_unroll_settings_are_rejected():
         tiny_gan(unroll_steps=-1)
 
 
+def test_a_cosine_schedule_anneals_both_learning_rates_to_zero_and_constant_keeps_them():
+    with pytest.raises(ValueError, match="lr_schedule"):
+        tiny_gan(lr_schedule="bogus")
+    with pytest.raises(ValueError, match="lr_schedule_iterations"):
+        tiny_gan(lr_schedule="cosine")
+    assert [tiny_gan().learning_rate_factor(n) for n in (0, 50, 10**6)] == [1.0, 1.0, 1.0]
+    model = tiny_gan(lr_schedule="cosine", lr_schedule_iterations=4, lr_generator=1e-2, lr_discriminator=2e-3)
+    assert [round(model.learning_rate_factor(n), 6) for n in range(6)] == [1.0, 0.853553, 0.5, 0.146447, 0, 0]
+    seen = []
+    step = model._generator_step
+
+    def recording_g_step(batch, opt_g):
+        opt_d = model.optimizers()[1]
+        seen.append((opt_g.optimizer.param_groups[0]["lr"], opt_d.optimizer.param_groups[0]["lr"]))
+        return step(batch, opt_g)
+
+    model._generator_step = recording_g_step
+    fit_iterations(model, 4)
+    expected = [rate for f in (1.0, 0.853553, 0.5, 0.146447) for rate in (1e-2 * f, 2e-3 * f)]
+    assert [rate for pair in seen for rate in pair] == pytest.approx(expected, rel=1e-5)
+
+
 def test_ema_weights_trail_the_generator_and_are_what_generation_uses():
     torch.manual_seed(0)
     model = tiny_gan(ema_decay=0.9)

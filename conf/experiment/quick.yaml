@@ -12,6 +12,7 @@ net:
 gan:
   lr: 2.0e-4             # paper: 1e-4
   lr_generator: 1.0e-3   # paper: as D's; G gets one step per 6 of D's: dev KDE -2108 vs -8243 at 200 iterations
+                         # (2e-3 learnt sooner but ended lower: dev -84.6 / -71.2 / -75.0 over seeds 0-2; README)
   betas: [0.5, 0.9]      # paper: PyTorch's (0.9, 0.999)
   unroll_steps: 5        # paper/official: 10; k = 3 let D win outright, k = 5 kept D(x), D(G(z)) near 0.5-0.6
   unroll_style: paper

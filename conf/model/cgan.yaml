@@ -22,3 +22,5 @@ variety_samples: ${gan.variety_samples}
 discriminator_standardize: ${gan.discriminator_standardize}  # D sees each pose dimension standardised (conf/train.yaml gan)
 figure_every: 1                  # log a wrist-height figure every N validations
 validation_seed: 1234            # fixed noise for dev-set validation
+lr_schedule: ${gan.lr_schedule}  # learning-rate schedule of both networks (conf/train.yaml gan)
+lr_schedule_iterations: ${trainer.max_steps}  # a schedule's length: the run's iterations

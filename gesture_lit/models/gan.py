@@ -9,7 +9,7 @@ One training iteration (one `training_step` call):
 5. restore D to what was saved, so the unrolled steps only shaped G's update.
 `unroll_steps = 0` is a plain conditional GAN.
 
-Two options that are not in the paper (off in `experiment=paper`):
+Options that are not in the paper (off in `experiment=paper`):
 - `skeleton_output`: G's last layer keeps the skeleton (`networks.SkeletonPose`: link directions and lengths
   in the training data's ranges, positions by forward kinematics) instead of 33 free coordinates;
 - `ema_decay`: evaluation and generation use an exponential moving average of G's weights (updated after
@@ -19,7 +19,9 @@ Two options that are not in the paper (off in `experiment=paper`):
   networks for diverse image synthesis", CVPR 2019): a generator that ignores its noise pays for it;
 - `variety_weight`: G's loss adds weight x the mean absolute error (scaled units) between the real motion and
   the closest of `variety_samples` samples for its speech (the "variety loss" of Gupta et al., "Social GAN",
-  CVPR 2018): a direct signal of what the real motion is, which does not average G's modes together.
+  CVPR 2018): a direct signal of what the real motion is, which does not average G's modes together;
+- `lr_schedule`: "cosine" anneals both learning rates from their values to 0 over `lr_schedule_iterations`
+  (the paper keeps them constant).
 
 `unroll_style` says what happens to the unrolled steps:
 - "paper": as above (Algorithm 1): fresh batches and noise, D's parameters and optimizer state restored.
@@ -42,6 +44,7 @@ optimizer step goes through `self.optimizers()`, so Lightning's `global_step` ad
 from __future__ import annotations
 
 import copy
+import math
 
 import torch
 import torch.nn.functional as F
@@ -56,6 +59,7 @@ UNROLL_STYLES = ("paper", "official", "same_batch", "kept")
 FRESH_BATCH_STYLES = ("paper", "kept")
 # styles that restore D's parameters after G's step
 RESTORING_STYLES = ("paper", "same_batch")
+LR_SCHEDULES = ("constant", "cosine")
 
 
 class GanModule(GestureModule):
@@ -87,6 +91,8 @@ class GanModule(GestureModule):
         mode_seeking_weight: weight of the mode-seeking term in G's loss (0 in the paper).
         variety_weight, variety_samples: weight of the variety term in G's loss (0 in the paper) and how many
             samples per speech it takes the closest of.
+        lr_schedule, lr_schedule_iterations: "constant" (paper) or "cosine" (both rates times
+            0.5 (1 + cos(pi n / N)) in iteration n, N = lr_schedule_iterations; `learning_rate_factor`).
         discriminator_standardize: D standardises each pose dimension (training mean and std) before scoring;
             needs `pose_statistics` (`GestureDataModule.pose_statistics`, set by the training script).
         figure_every, validation_seed: see `GestureModule`.
@@ -118,6 +124,8 @@ class GanModule(GestureModule):
         variety_samples: int = 4,
         discriminator_standardize: bool = False,
         pose_statistics: dict | None = None,
+        lr_schedule: str = "constant",
+        lr_schedule_iterations: int | None = None,
         figure_every: int = 1,
         validation_seed: int = 1234,
     ):
@@ -137,6 +145,12 @@ class GanModule(GestureModule):
         if discriminator_standardize and pose_statistics is None:
             raise ValueError(
                 "model.discriminator_standardize needs the data's pose statistics (pose_statistics=...)"
+            )
+        if lr_schedule not in LR_SCHEDULES:
+            raise ValueError(f"model.lr_schedule must be one of {LR_SCHEDULES}, got {lr_schedule!r}")
+        if lr_schedule != "constant" and not (lr_schedule_iterations or 0) >= 1:
+            raise ValueError(
+                f"model.lr_schedule={lr_schedule} needs lr_schedule_iterations >= 1, got {lr_schedule_iterations}"
             )
         if ema_decay is not None and not 0.0 < ema_decay < 1.0:
             raise ValueError(f"model.ema_decay must be null or in (0, 1), got {ema_decay}")
@@ -174,6 +188,24 @@ class GanModule(GestureModule):
         opt_g = torch.optim.Adam(self.generator.parameters(), lr=hp.lr_generator, betas=betas)
         opt_d = torch.optim.Adam(self.discriminator.parameters(), lr=hp.lr_discriminator, betas=betas)
         return [opt_g, opt_d]
+
+    def learning_rate_factor(self, iteration: int) -> float:
+        """What both learning rates are multiplied by in `iteration` (0-based): 1 for "constant" (paper); for
+        "cosine", 0.5 (1 + cos(pi n / N)) with N = `lr_schedule_iterations`, from 1 at the first iteration to 0
+        at N (and 0 after it)."""
+        hp = self.hparams
+        if hp.lr_schedule == "constant":
+            return 1.0
+        progress = min(iteration, hp.lr_schedule_iterations) / hp.lr_schedule_iterations
+        return 0.5 * (1.0 + math.cos(math.pi * progress))
+
+    def _set_learning_rates(self, opt_g, opt_d) -> None:
+        """Set each optimizer's rate for this iteration from the iteration count alone (so a resumed run
+        continues the schedule where it stopped, with no scheduler state to save)."""
+        factor = self.learning_rate_factor(self.iteration)
+        for optimizer, lr in ((opt_g, self.hparams.lr_generator), (opt_d, self.hparams.lr_discriminator)):
+            for group in optimizer.optimizer.param_groups:
+                group["lr"] = lr * factor
 
     # -- generation -------------------------------------------------------------------------------------
     def noise_for(self, batch: dict, generator: torch.Generator | None = None, kind: str | None = None):
@@ -303,6 +335,7 @@ class GanModule(GestureModule):
 
     def training_step(self, batch: dict, batch_idx: int) -> None:
         opt_g, opt_d = self.optimizers()
+        self._set_learning_rates(opt_g, opt_d)
         batches = split_batch(batch, self.batches_per_iteration)
         first = batches[0]
         stats = self._discriminator_step(first, opt_d)
