@@ -189,8 +189,9 @@ def test_a_cosine_schedule_anneals_both_learning_rates_to_zero_and_constant_keep
         return step(batch, opt_g)
 
     model._generator_step = recording_g_step
+    model.lr_scale = 0.5  # as after one rollback of the divergence guard (divergence.lr_factor=0.5)
     fit_iterations(model, 4)
-    expected = [rate for f in (1.0, 0.853553, 0.5, 0.146447) for rate in (1e-2 * f, 2e-3 * f)]
+    expected = [rate for f in (1.0, 0.853553, 0.5, 0.146447) for rate in (0.5e-2 * f, 1e-3 * f)]
     assert [rate for pair in seen for rate in pair] == pytest.approx(expected, rel=1e-5)
 
 

@@ -200,12 +200,15 @@ class GanModule(GestureModule):
         return 0.5 * (1.0 + math.cos(math.pi * progress))
 
     def _set_learning_rates(self, opt_g, opt_d) -> None:
-        """Set each optimizer's rate for this iteration from the iteration count alone (so a resumed run
-        continues the schedule where it stopped, with no scheduler state to save)."""
+        """Under a schedule, set each optimizer's rate for this iteration from the iteration count alone (a
+        resumed run continues the schedule where it stopped, with no scheduler state to save), keeping the
+        divergence guard's `lr_scale`; a constant rate is left as training started it."""
+        if self.hparams.lr_schedule == "constant":
+            return
         factor = self.learning_rate_factor(self.iteration)
-        for optimizer, lr in ((opt_g, self.hparams.lr_generator), (opt_d, self.hparams.lr_discriminator)):
+        for optimizer in (opt_g, opt_d):
             for group in optimizer.optimizer.param_groups:
-                group["lr"] = lr * factor
+                group["lr"] = group["unscaled_lr"] * self.lr_scale * factor
 
     # -- generation -------------------------------------------------------------------------------------
     def noise_for(self, batch: dict, generator: torch.Generator | None = None, kind: str | None = None):
