@@ -70,6 +70,10 @@ gan:
   # closest of variety_samples samples for the same speech to the real motion. 0 (paper): G learns only from D.
   variety_weight: 0.0
   variety_samples: 4
+  # null (Gupta et al.): the closest sample over the whole training crop. A number of frames: the closest sample
+  # in each window of that many frames (gesture_lit/models/gan.py closest_sample_error), so 4 samples can cover
+  # each phrase's mode on its own where a crop holds several phrases.
+  variety_window: null
   # D standardises each pose dimension (mean 0, std 1 over the training poses) before scoring. false (paper):
   # D sees the poses as G makes them, where under a shared scale (data.motion_scaling) the head's and spine's
   # sway is ~1 % of the wrists' range and D cannot tell a still head from a swaying one.

@@ -77,7 +77,10 @@ TRAINING_CODE_VERSION = 3  # 3: unroll_style=official no longer restores D (issu
 # Model keys added after models were stored: key -> (the value that trains exactly what the code trained before
 # the key existed, the keys that mean nothing at that value). At that value they leave the signature, so the
 # stored models stay valid (a constant learning rate has no schedule length).
-MODEL_KEYS_ADDED_LATER = {"lr_schedule": ("constant", ("lr_schedule_iterations",))}
+MODEL_KEYS_ADDED_LATER = {
+    "lr_schedule": ("constant", ("lr_schedule_iterations",)),
+    "variety_window": (None, ()),
+}
 
 
 def training_signature(cfg: DictConfig) -> str:

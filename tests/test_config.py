@@ -14,7 +14,7 @@ def test_paper_preset_turns_every_deviation_off(tmp_path):
     assert cfg.gan.unroll_steps == 10 and cfg.gan.gradient_clip is None
     assert cfg.data.train_crop_frames is None and cfg.data.motion_scaling == "per_dimension"
     assert cfg.eval.checkpoint == "last"
-    assert cfg.model.lr_schedule == "constant"
+    assert cfg.model.lr_schedule == "constant" and cfg.model.variety_window is None
     assert cfg.baseline.lr_autoencoder == 1e-4  # Kucherenko et al.'s
 
 
@@ -41,6 +41,20 @@ def test_a_learning_rate_schedule_is_part_of_the_signature_and_a_constant_rate_k
     cfg = compose_config([], tmp_path, tmp_path / "cache")
     del cfg.model.lr_schedule, cfg.model.lr_schedule_iterations
     assert training_signature(cfg) == constant
+
+
+def test_a_variety_window_reaches_the_model_and_the_signature_and_null_keeps_the_old_one(tmp_path):
+    from gesture_lit.store import training_signature
+
+    cfg = compose_config(["gan.variety_window=20"], tmp_path, tmp_path / "cache")
+    assert cfg.model.variety_window == 20
+    whole = compose_config([], tmp_path, tmp_path / "cache")
+    assert whole.model.variety_window is None
+    assert training_signature(cfg) != training_signature(whole)
+    # null trains what the code trained before the option existed: the signature is that one
+    before = compose_config([], tmp_path, tmp_path / "cache")
+    del before.model.variety_window
+    assert training_signature(before) == training_signature(whole)
 
 
 def test_the_chunk_length_is_part_of_the_training_signature_only_when_training_uses_it(tmp_path):

@@ -6,7 +6,7 @@ import lightning as L
 import pytest
 import torch
 
-from gesture_lit.models.gan import GanModule
+from gesture_lit.models.gan import GanModule, closest_sample_error
 
 
 def random_batch(n_sequences: int, max_len: int = 12, seed: int = 0) -> dict:
@@ -255,6 +255,26 @@ def test_variety_loss_teaches_the_real_motion_through_the_closest_sample():
     assert errors[5.0] < 0.8 * errors[0.0]
     with pytest.raises(ValueError, match="variety"):
         tiny_gan(variety_weight=1.0, variety_samples=0)
+
+
+def test_a_variety_window_takes_the_closest_sample_in_each_window():
+    # Two samples of one 6-frame sequence (its last frame padding): sample 0 is right in the first half,
+    # sample 1 in the second, each 1.0 off elsewhere.
+    errors = torch.tensor([[[0.0, 0.0, 0.0, 1.0, 1.0, 9.0]], [[1.0, 1.0, 1.0, 0.2, 0.2, 9.0]]])
+    mask = torch.tensor([[True, True, True, True, True, False]])
+    # Over the whole sequence one sample must serve: sample 0, 2/5 off; per 3-frame window each half
+    # takes its own (0 and 0.2 over 2 real frames): (3 * 0 + 2 * 0.2) / 5.
+    assert closest_sample_error(errors, mask).tolist() == pytest.approx([0.4])
+    assert closest_sample_error(errors, mask, window=3).tolist() == pytest.approx([0.08])
+    # A window as long as the sequence (or longer) is the whole-sequence choice.
+    for window in (6, 50):
+        assert closest_sample_error(errors, mask, window=window).tolist() == pytest.approx([0.4])
+    with pytest.raises(ValueError, match="variety_window"):
+        tiny_gan(variety_weight=1.0, variety_window=0)
+    torch.manual_seed(0)
+    model = tiny_gan(variety_weight=1.0, variety_samples=3, variety_window=4, unroll_steps=0)
+    fit_iterations(model, 2)  # trains with the windowed loss
+    assert model.hparams.variety_window == 4
 
 
 def test_a_standardising_discriminator_scores_the_standardised_poses():

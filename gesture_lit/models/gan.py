@@ -20,6 +20,8 @@ Options that are not in the paper (off in `experiment=paper`):
 - `variety_weight`: G's loss adds weight x the mean absolute error (scaled units) between the real motion and
   the closest of `variety_samples` samples for its speech (the "variety loss" of Gupta et al., "Social GAN",
   CVPR 2018): a direct signal of what the real motion is, which does not average G's modes together;
+  `variety_window` frames makes the closest sample a choice per window of that many frames instead of per
+  sequence, so that the samples cover each phrase's mode on its own rather than one combination per crop;
 - `lr_schedule`: "cosine" anneals both learning rates from their values to 0 over `lr_schedule_iterations`
   (the paper keeps them constant).
 
@@ -62,6 +64,25 @@ RESTORING_STYLES = ("paper", "same_batch")
 LR_SCHEDULES = ("constant", "cosine")
 
 
+def closest_sample_error(errors: torch.Tensor, mask: torch.Tensor, window: int | None = None) -> torch.Tensor:
+    """The variety loss's error per sequence: the closest sample's mean error, (B,).
+
+    errors: (n_samples, B, T) error of each sample at each frame; mask: (B, T), true on real frames.
+    window: None takes the closest sample over the whole sequence (Gupta et al. 2018); a number of frames cuts
+    the sequence into windows of that length (the last one shorter), takes the closest sample in each and
+    averages the windows weighted by their real frames.
+    """
+    weights = mask.to(errors.dtype)
+    if window is None:
+        per_sequence = (errors * weights).sum(-1) / weights.sum(-1).clamp(min=1)  # (n_samples, B)
+        return per_sequence.min(dim=0).values
+    pad = (-errors.shape[-1]) % window
+    errors = F.pad(errors * weights, (0, pad)).unflatten(-1, (-1, window)).sum(-1)  # (n_samples, B, W)
+    frames = F.pad(weights, (0, pad)).unflatten(-1, (-1, window)).sum(-1)  # (B, W)
+    closest = (errors / frames.clamp(min=1)).min(dim=0).values  # (B, W)
+    return (closest * frames).sum(-1) / frames.sum(-1).clamp(min=1)
+
+
 class GanModule(GestureModule):
     """Conditional GAN on (speech, pose) sequences.
 
@@ -91,6 +112,9 @@ class GanModule(GestureModule):
         mode_seeking_weight: weight of the mode-seeking term in G's loss (0 in the paper).
         variety_weight, variety_samples: weight of the variety term in G's loss (0 in the paper) and how many
             samples per speech it takes the closest of.
+        variety_window: None (the closest sample over the whole sequence, as Gupta et al.) or a window length
+            in frames: the sequence is cut into windows of this many frames (the last one shorter), the closest
+            sample is taken in each window, and a sequence's error is its windows' frame-weighted mean.
         lr_schedule, lr_schedule_iterations: "constant" (paper) or "cosine" (both rates times
             0.5 (1 + cos(pi n / N)) in iteration n, N = lr_schedule_iterations; `learning_rate_factor`).
         discriminator_standardize: D standardises each pose dimension (training mean and std) before scoring;
@@ -122,6 +146,7 @@ class GanModule(GestureModule):
         mode_seeking_weight: float = 0.0,
         variety_weight: float = 0.0,
         variety_samples: int = 4,
+        variety_window: int | None = None,
         discriminator_standardize: bool = False,
         pose_statistics: dict | None = None,
         lr_schedule: str = "constant",
@@ -142,6 +167,8 @@ class GanModule(GestureModule):
             raise ValueError(
                 f"model.variety_weight must be >= 0 and variety_samples >= 1, got {variety_weight}, {variety_samples}"
             )
+        if variety_window is not None and not variety_window >= 1:
+            raise ValueError(f"model.variety_window must be null or >= 1 frame, got {variety_window}")
         if discriminator_standardize and pose_statistics is None:
             raise ValueError(
                 "model.discriminator_standardize needs the data's pose statistics (pose_statistics=...)"
@@ -318,8 +345,7 @@ class GanModule(GestureModule):
             # Variety loss (Gupta et al. 2018): the mean absolute error to the real motion of the closest of the
             # samples only, so G is taught the real motion without being pulled to the average of its modes.
             errors = (fakes - batch["motion"].unsqueeze(0)).abs().mean(-1)  # (n_samples, B, T)
-            per_sequence = (errors * mask).sum(-1) / mask.sum(-1).clamp(min=1)  # (n_samples, B)
-            variety = per_sequence.min(dim=0).values.mean()
+            variety = closest_sample_error(errors, mask, hp.variety_window).mean()
             loss = loss + hp.variety_weight * variety
             stats["variety_error"] = variety.detach()
         opt_g.zero_grad()
