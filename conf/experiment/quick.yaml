@@ -27,7 +27,9 @@ gan:
   # (corpus v2, one vector per sequence) -56.4 / -55.5 / -87.3 against -82.5 / -76.1 / -109.9 (training
   # seeds 0-2, 5 generation seeds each); 0.5 gave -66.1 for seed 0 (README, "The quick preset").
   variety_weight: 1.0
-  variety_samples: 4
+  # paper: none. 6 samples (4 before) to take the closest of: dev KDE -60.9 / -62.7 / -58.0 against -67.0 / -81.7 /
+  # -64.7 over training seeds 0-2 (better in each; README, seventh round); 8 had slowed the motion to 0.60x.
+  variety_samples: 6
   # paper: false. D sees each pose dimension standardised, so the head's and spine's sway (~1 % of the wrists'
   # range under the shared scale) is visible to it: dev KDE -61.9 vs -72.0 over 3 seeds (worst seed -66 vs -84).
   discriminator_standardize: true
