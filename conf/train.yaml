@@ -71,8 +71,9 @@ gan:
   variety_weight: 0.0
   variety_samples: 4
   # null (Gupta et al.): the closest sample over the whole training crop. A number of frames: the closest sample
-  # in each window of that many frames (gesture_lit/models/gan.py closest_sample_error), so 4 samples can cover
-  # each phrase's mode on its own where a crop holds several phrases.
+  # in each window of that many frames (gesture_lit/models/gan.py closest_sample_error), so the samples can cover
+  # each phrase's mode on its own where a crop holds several phrases. In the quick preset 20 (1 s) did not help
+  # enough to keep: dev -65.9 vs -71.1 with 4 samples (one seed's mode TV 0.30), worse with 6 (README, seventh round).
   variety_window: null
   # D standardises each pose dimension (mean 0, std 1 over the training poses) before scoring. false (paper):
   # D sees the poses as G makes them, where under a shared scale (data.motion_scaling) the head's and spine's

@@ -19,7 +19,7 @@ ema_decay: ${gan.ema_decay}      # evaluate with a moving average of G's weights
 mode_seeking_weight: ${gan.mode_seeking_weight}  # G pays for ignoring its noise (conf/train.yaml gan)
 variety_weight: ${gan.variety_weight}        # G learns the real motion from its closest sample (conf/train.yaml gan)
 variety_samples: ${gan.variety_samples}
-variety_window: ${gan.variety_window}
+variety_window: ${gan.variety_window}          # the closest sample per window of frames (conf/train.yaml gan)
 discriminator_standardize: ${gan.discriminator_standardize}  # D sees each pose dimension standardised (conf/train.yaml gan)
 figure_every: 1                  # log a wrist-height figure every N validations
 validation_seed: 1234            # fixed noise for dev-set validation
