@@ -43,6 +43,8 @@ from gesture_lit.skeleton import UPPER_BODY_CHAINS, UPPER_BODY_JOINTS
 
 SIDE_COLOURS = {"left": "#d62728", "right": "#1f77b4", "centre": "#444444"}
 DEFAULT_SIZE = (960, 480)  # pixels, width x height; both even (the H.264 encoder needs even sizes)
+PANEL_TITLE_ROOM = 24  # pixels above the panels for their 9-point titles ("front (x-y)", "side (z-y)")
+FIGURE_TITLE_ROOM = 24  # pixels more for the figure's 11-point title
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -128,7 +130,8 @@ class StickFigure:
         low, high = positions.min(axis=(0, 1)), positions.max(axis=(0, 1))
         centre = (low + high) / 2.0
         half = 0.55 * max(float(np.max(high - low)), 1e-9)
-        top = 0.88 if title else 0.97
+        # room above the panels, in pixels: their own titles, and the figure's title when there is one
+        top = 1.0 - (PANEL_TITLE_ROOM + (FIGURE_TITLE_ROOM if title else 0)) / height
         self.figure.subplots_adjust(left=0.02, right=0.98, bottom=0.08, top=top, wspace=0.05)
         panels = [("front (x-y)", 0), ("side (z-y)", 2)]
         self.lines = []  # (artist, horizontal axis, parent indices, child indices)
@@ -187,6 +190,18 @@ def _temporary_sibling(path: Path) -> Path:
     return path.with_name(f".{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:12]}.tmp{path.suffix}")
 
 
+TITLE_BAND_HEIGHT = 28  # pixels: one line of 11-point text
+
+
+def title_band(title: str, width: int) -> np.ndarray:
+    """A white (TITLE_BAND_HEIGHT, width, 3) uint8 band with `title` at its left."""
+    band = Figure(figsize=(width / 100.0, TITLE_BAND_HEIGHT / 100.0), dpi=100)
+    canvas = FigureCanvasAgg(band)
+    band.text(0.005, 0.5, title, ha="left", va="center", fontsize=11)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
 def frame_strip(
     positions: np.ndarray,
     n_frames: int = 6,
@@ -198,11 +213,15 @@ def frame_strip(
 ) -> np.ndarray:
     """`n_frames` evenly spaced frames of a motion side by side: an (H, n_frames * W, 3) uint8 image
     (for TensorBoard, where a strip of frames stands in for a video). `bones`: (parent, child) pairs of
-    names or indices; default the upper-body chains."""
+    names or indices; default the upper-body chains. A `title` is drawn once, in a band of
+    `TITLE_BAND_HEIGHT` pixels above the frames (H = size[1] + the band), not over each frame's panel titles."""
     positions, pairs, joint_names = _prepare(positions, fps, joint_names, bones, None, "frame strip")
-    figure = StickFigure(positions, pairs, joint_names, fps, size, title)
+    figure = StickFigure(positions, pairs, joint_names, fps, size)
     frames = np.linspace(0, len(positions) - 1, n_frames).round().astype(int)
-    return np.concatenate([figure.draw(int(f)).copy() for f in frames], axis=1)
+    strip = np.concatenate([figure.draw(int(f)).copy() for f in frames], axis=1)
+    if not title:
+        return strip
+    return np.concatenate([title_band(title, strip.shape[1]), strip], axis=0)
 
 
 def render_still(

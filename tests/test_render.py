@@ -112,6 +112,21 @@ def test_frames_show_the_motion(positions):
     assert red.sum() > 20
 
 
+def test_frame_strip_title_is_a_band_above_the_frames_not_over_them(positions):
+    """A titled strip is the untitled strip, pixel for pixel, below a band holding the title."""
+    plain = render.frame_strip(positions, n_frames=3, size=SIZE)
+    titled = render.frame_strip(positions, n_frames=3, size=SIZE, title="Unrolled-CGAN, seed 0")
+    assert plain.shape == (160, 3 * 320, 3)
+    # the panels' titles are drawn above the panels' top edges (not pushed off the top of the image)
+    dark = (plain.min(axis=-1) < 128).mean(axis=1)  # share of dark pixels per row
+    top_edge = int(np.argmax(dark > 0.3))  # the first row crossed by the panels' frames
+    assert top_edge > 0 and dark[:top_edge].max() > 0
+    assert titled.shape == (render.TITLE_BAND_HEIGHT + 160, 3 * 320, 3)
+    np.testing.assert_array_equal(titled[render.TITLE_BAND_HEIGHT :], plain)
+    band = titled[: render.TITLE_BAND_HEIGHT]
+    assert band.min() < 128 and band.max() == 255  # dark text on white
+
+
 # ----------------------------------------------------------------------------------------------------------
 # Stills
 
