@@ -44,7 +44,7 @@ from gesture_lit.skeleton import UPPER_BODY_CHAINS, UPPER_BODY_JOINTS
 SIDE_COLOURS = {"left": "#d62728", "right": "#1f77b4", "centre": "#444444"}
 DEFAULT_SIZE = (960, 480)  # pixels, width x height; both even (the H.264 encoder needs even sizes)
 PANEL_TITLE_ROOM = 24  # pixels above the panels for their 9-point titles ("front (x-y)", "side (z-y)")
-FIGURE_TITLE_ROOM = 24  # pixels more for the figure's 11-point title
+TITLE_BAND_HEIGHT = 28  # pixels for an 11-point title line: above a figure's panels or a frame strip
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -131,7 +131,7 @@ class StickFigure:
         centre = (low + high) / 2.0
         half = 0.55 * max(float(np.max(high - low)), 1e-9)
         # room above the panels, in pixels: their own titles, and the figure's title when there is one
-        top = 1.0 - (PANEL_TITLE_ROOM + (FIGURE_TITLE_ROOM if title else 0)) / height
+        top = 1.0 - (PANEL_TITLE_ROOM + (TITLE_BAND_HEIGHT if title else 0)) / height
         self.figure.subplots_adjust(left=0.02, right=0.98, bottom=0.08, top=top, wspace=0.05)
         panels = [("front (x-y)", 0), ("side (z-y)", 2)]
         self.lines = []  # (artist, horizontal axis, parent indices, child indices)
@@ -188,9 +188,6 @@ def _prepare(positions, fps, joint_names, bones, max_seconds, source):
 
 def _temporary_sibling(path: Path) -> Path:
     return path.with_name(f".{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:12]}.tmp{path.suffix}")
-
-
-TITLE_BAND_HEIGHT = 28  # pixels: one line of 11-point text
 
 
 def title_band(title: str, width: int) -> np.ndarray:
