@@ -6,11 +6,17 @@ STAMP := $(VENV)/.installed
 
 .PHONY: train test test-fast lint bench clean-cache
 
-$(STAMP): pyproject.toml
+# Every extra: `test` (pytest, hypothesis, ruff), `video` (imageio-ffmpeg), `launchers` (Hydra's joblib and
+# submitit launchers: the README's parallel and cluster sweeps). tests/test_packaging.py checks the list is
+# pyproject.toml's, so CI (`make test`) runs the tests that need each extra instead of skipping them.
+EXTRAS := test,video,launchers
+
+# Reinstalled when pyproject.toml or this file changes (a clone's existing .venv gets a new extra too).
+$(STAMP): pyproject.toml Makefile
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	# torch is pinned in pyproject.toml (a CPU wheel on these machines; unpinned pulls a CUDA build)
-	$(PY) -m pip install -q -e '.[test,video]'
+	$(PY) -m pip install -q -e '.[$(EXTRAS)]'
 	touch $(STAMP)
 
 train: $(STAMP)

@@ -7,6 +7,7 @@ Examples:
     python train.py data=takeuchi data.corpus.root=/data/takeuchi experiment=paper
 """
 
+import errno
 import logging
 import os
 import sys
@@ -64,12 +65,28 @@ def underlying(error: BaseException) -> BaseException:
 
 def is_bad_input(error: BaseException) -> bool:
     """Errors that report bad input (a file, a config key or value) in their message, not a bug: ValueError
-    (the data, config and checkpoint checks raise it or a subclass), a missing file, an OmegaConf error, or
-    any of these raised inside Hydra's instantiate."""
+    (the data, config and checkpoint checks raise it or a subclass), a missing file, an OmegaConf error, a
+    folder that cannot be written (`WHERE_IT_WRITES`: a full disk, ...), or any of these raised inside Hydra's
+    instantiate."""
     from omegaconf.errors import OmegaConfBaseException
 
     bad = (ValueError, FileNotFoundError, NotADirectoryError, OmegaConfBaseException)
-    return isinstance(underlying(error), bad)
+    cause = underlying(error)
+    return isinstance(cause, bad) or (isinstance(cause, OSError) and cause.errno in WHERE_IT_WRITES)
+
+
+# OSError numbers that say what is wrong with where the run writes, not a bug: a full disk, a file-size limit
+# (ulimit -f), a quota, a read-only or forbidden folder, a path through a file.
+WHERE_IT_WRITES = {
+    errno.ENOSPC,
+    errno.EFBIG,
+    errno.EDQUOT,
+    errno.EROFS,
+    errno.EACCES,
+    errno.EPERM,
+    errno.ENOTDIR,
+    errno.EISDIR,
+}
 
 
 def one_line(error: BaseException) -> str:

@@ -38,4 +38,7 @@ num_workers: 0
 seed: ${seed}
 # per_dimension (paper): each pose value min-max scaled to (-1, 1); shared_range: one scale for all
 motion_scaling: per_dimension
+# null (paper): none; a number: the smallest range (cm) a pose value is scaled by, so that a near-constant
+# coordinate keeps its true size instead of being stretched over (-1, 1) (gesture_lit/data/datamodule.py)
+motion_range_floor: null
 progress: true

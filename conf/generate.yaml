@@ -14,9 +14,10 @@ defaults:
 # Names the folder of a multirun's jobs: ${paths.log_dir}/<task_name>/multiruns/ (conf/hydra/command.yaml).
 task_name: generated
 
-# The trained model: a run folder (its checkpoints/<which>.ckpt, or for a run that reused a trained model,
-# the store entry its metrics.json names) or a .ckpt file. null: the newest checkpoints/<which>.ckpt under
-# `outputs`, or where there is none the model shipped inside the package (gesture_lit/pretrained/).
+# The trained model: a finished run's folder (its checkpoints/<which>.ckpt, or for a run that reused a trained
+# model, the store entry its metrics.json names) or a .ckpt file. null: the newest checkpoints/<which>.ckpt of a
+# finished run under `outputs` (its metrics.json records the test evaluation), or where there is none the model
+# shipped inside the package (gesture_lit/pretrained/).
 ckpt: null
 which: last          # last | best (the best dev KDE of the run)
 outputs: ${paths.log_dir}   # where ckpt=null looks for runs
@@ -27,8 +28,12 @@ noise:
   p_repeat: null     # probability that a chunk repeats the previous chunk's vector; null: the checkpoint's
 seed: 0              # sample k uses generation seed seed + k, a draw of its own per speech file (noise_seed)
 samples: 3           # samples per speech file
-# Folder of the samples. null: ${paths.log_dir}/generated/<wav name>, in a multirun the job's own folder.
+# Folder of the samples. null: ${paths.log_dir}/generated/<wav name>, in a multirun the job's own folder; in a
+# multirun with out=, each job writes into its subfolder of out named as the job's folder.
 out: null
+# Replace files already there (an earlier run's), saying so; false: a run that would replace a file (or a link)
+# is refused in one line naming it, before any work.
+overwrite: false
 # BVH skeleton the samples are exported onto; null: the one stored in the checkpoint (the run's training data).
 template: null
 # The template is another character: a map of conf/skeletons.yaml naming its nodes for the paper's 11 joints

@@ -1,6 +1,6 @@
 # Entry config of python -m gesture_lit.eval.score (gesture_lit/eval/score.py): any system's motion scored
-# against a corpus as Table 1 scores a model (the KDE protocol, the motion measures, FGD, BC, L1 diversity,
-# CCA), printed and written as JSON.
+# against a corpus as Table 1 scores a model (the KDE protocol, the motion measures, FGD, BC, the timing
+# score, L1 diversity, CCA), printed and written as JSON.
 defaults:
   - paths: default
   - hydra: command
@@ -18,8 +18,8 @@ generated: ???
 # Which files of a `generated` folder: npy | bvh | null (both; one stem in both formats is then an error).
 # generate.py writes both for each sample: the .npy holds its positions as generated, the .bvh their export.
 generated_type: null
-# The real motion (required): a folder of paired <stem>.wav + <stem>.bvh (or .npy; without a WAV no BC), or
-# a corpus in the paper's layout (speech/audioN.wav + motion/gestureN.bvh, utterances named audioN).
+# The real motion (required): a folder of paired <stem>.wav + <stem>.bvh or .npy (without a WAV, no BC and no
+# timing), or a corpus in the paper's layout (speech/audioN.wav + motion/gestureN.bvh, utterances named audioN).
 real: ???
 split: test          # of a paper-layout `real`: train | dev | test | all (a paired folder: all its files)
 # The FGD extractor: a .pt of .cache/fgd/ (a run's metrics.json names the one it used: fgd_extractor.key),
@@ -47,4 +47,4 @@ hydra:
       python -m gesture_lit.eval.score: score any system's motion against a corpus, as Table 1 does.
         python -m gesture_lit.eval.score generated=outputs/generated/audio1092 real=.cache/synthetic
         python -m gesture_lit.eval.score generated=<folder of .bvh/.npy> real=<folder of .wav + .bvh> reference=.cache/fgd/<key>.pt
-      Writes every score (KDE protocol, motion measures, FGD, BC, L1 diversity, CCA) to out= as JSON.
+      Writes every score (KDE protocol, motion measures, FGD, BC, timing, L1 diversity, CCA) to out= as JSON.

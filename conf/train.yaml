@@ -1,17 +1,16 @@
 # Entry config of train.py. Compose with groups, e.g.
 #   python train.py                                  # the unrolled CGAN, one z per sequence (Unrolled-CGAN*)
 #   python train.py model=unrolled_cgan seed=3       # cgan | unrolled_cgan | proposed | baseline
-#   python train.py -m noise.F=20,30,40,50,60        # the Proposed rows, one trained model
+#   python train.py -m model=proposed noise.F=20,30,40,50,60   # the Proposed rows, one trained model
 #   python train.py data=takeuchi data.corpus.root=/data/takeuchi experiment=paper
 defaults:
   - _self_
   - paths: default
   - hydra: default
   - data: synthetic
-  # The unrolled CGAN generating with one z per sequence (Algorithm 1). On corpus v2's dev split it beat the
-  # same generators' variating-noise samples (model=proposed, Algorithm 2, F = 40) in each of 3 training seeds,
-  # with the quick preset as it was and as it is (3-seed dev KDE -89.5 vs -132.5 before, -66.4 vs -92.7 after; README,
-  # "The default run"). On corpus v1 the proposed model had won 2 of 3 seeds, and was the default.
+  # The unrolled CGAN generating with one z per sequence (Algorithm 1); the paper's proposed model is
+  # model=proposed (Algorithm 2's variating noise at generation). Why this default:
+  # docs/experiments/2026-12-17-quick-preset-fourth-round.md.
   - model: unrolled_cgan
   - noise: repeat
   - trainer: cpu
@@ -28,16 +27,16 @@ task_name: train
 # Seed of everything (python, numpy, torch, dataloader workers). 0 is a seed like any other.
 seed: 0
 
-# torch intra-op CPU threads; null keeps torch's default (one per core). These LSTMs are small: on a 2-core
-# machine with anything else running, 2 OpenMP threads wait on each other (measured 5-10x slower per
-# iteration), while 1 thread costs at most ~1.5x on an idle machine. GPU runs are unaffected.
+# torch intra-op CPU threads; null keeps torch's default (one per core). These LSTMs are small: on a shared
+# 2-core machine 2 OpenMP threads wait on each other, while 1 thread costs little on an idle one (benchmark
+# figures: docs/results.md, "Benchmarks"). GPU runs are unaffected.
 torch_threads: 1
 
 # Keep freed memory in the process (glibc's malloc otherwise unmaps every block above 32 MiB on free, and the
-# next LSTM call faults its pages in again): 12.3-13.1 s -> 10.5-11.6 s per iteration at the paper's sizes
-# on whole sequences; no change at the quick preset's 3 s training crops. It costs memory: there, 4.6 GiB resident
-# instead of a 2.0 GiB peak (the heap fragments and is not returned). No effect where the C library is not
-# glibc; false leaves malloc alone. See gesture_lit/memory.py.
+# next LSTM call faults its pages in again): faster at the paper's sizes on whole sequences, no change at the
+# quick preset's 3 s training crops; it costs memory (the heap fragments and is not returned; figures in
+# docs/method.md, "The bi-LSTM engine"). No effect where the C library is not glibc; false leaves malloc
+# alone. See gesture_lit/memory.py.
 keep_freed_memory: true
 
 # Shared network sizes; each model config takes the ones it uses.
@@ -72,8 +71,8 @@ gan:
   variety_samples: 4
   # null (Gupta et al.): the closest sample over the whole training crop. A number of frames: the closest sample
   # in each window of that many frames (gesture_lit/models/gan.py closest_sample_error), so the samples can cover
-  # each phrase's mode on its own where a crop holds several phrases. In the quick preset 20 (1 s) did not help
-  # enough to keep: dev -65.9 vs -71.1 with 4 samples (one seed's mode TV 0.30), worse with 6 (README, seventh round).
+  # each phrase's mode on its own where a crop holds several phrases. Paper: none (null). Tried in the quick
+  # preset and not kept: docs/experiments/2026-12-21-quick-preset-seventh-round.md.
   variety_window: null
   # D standardises each pose dimension (mean 0, std 1 over the training poses) before scoring. false (paper):
   # D sees the poses as G makes them, where under a shared scale (data.motion_scaling) the head's and spine's
@@ -81,12 +80,11 @@ gan:
   discriminator_standardize: false
   # D also sees each frame's change from the previous one, each dimension over its training std (scaled units per
   # frame; gesture_lit/models/networks.py Discriminator.pose_view). false (paper): D sees poses only, and judges
-  # which poses occur but not how fast they are reached: in the quick preset before, D(x) = D(G(z)) = 0.5 all
-  # run long while G's transitions and beats moved at half the real speed (README, eighth round).
+  # which poses occur but not how fast they are reached (docs/experiments/2026-12-21-quick-preset-eighth-round.md).
   discriminator_velocity: false
   # Both learning rates over the run: constant (paper) or cosine (from lr and lr_generator at the first
-  # iteration to 0 at the last, trainer.max_steps; gesture_lit/models/gan.py learning_rate_factor). In the quick
-  # preset cosine slowed the learning still going on at 300 iterations (dev -452 against -87; README, sixth round).
+  # iteration to 0 at the last, trainer.max_steps; gesture_lit/models/gan.py learning_rate_factor). Tried in the
+  # quick preset and not kept: docs/experiments/2026-12-17-quick-preset-sixth-round.md.
   lr_schedule: constant
 
 # Deterministic baseline schedule (experiment presets set it).
@@ -95,8 +93,19 @@ baseline:
   max_train_frames: 2048        # frames (61-frame windows) per speech-encoder step, drawn from the batch
   lr_autoencoder: 1.0e-4        # Adam learning rate of the autoencoder stage (Kucherenko et al.: 1e-4)
 
+# The run's report, report.html in the run folder: one self-contained HTML page (metrics beside the references,
+# the learning curve, the frame strip, these test utterances as videos with their speech; conf/report.yaml says
+# what each key is, and `python -m gesture_lit.report run=<run folder>` writes one for any run). About 10-30 s of
+# rendering at the end of a run; null: no report.
+report:
+  utterances: 2
+  samples: 1
+  seed: 0
+  max_seconds: 8
+  size: 480x240
+
 # Reuse the model of an earlier run whose training settings (data, model, training, seed) match, instead of
-# training again: `python train.py -m noise.F=20,30,40,50,60` trains once and evaluates five times. Models are
+# training again: `python train.py -m model=proposed noise.F=20,30,40,50,60` trains once and evaluates five times. Models are
 # kept under ${paths.log_dir}/trained/<signature>/.
 reuse_trained: true
 
@@ -104,7 +113,7 @@ reuse_trained: true
 # ckpt_path=...). Optimizer states, iteration counts, the RNG state and the batch stream are restored, so the
 # result matches an uninterrupted run (tests/test_reliability.py). The continued run writes to a new folder.
 # Without resume=, a run whose training settings match a killed training (the trained-model store's
-# training.json) continues that training by itself (README, "Reliability").
+# training.json) continues that training by itself (docs/reliability.md).
 resume: null
 ckpt_path: null
 
@@ -130,7 +139,7 @@ eval:
   # training motion assigned to the test speech at random (what a KDE gain that ignores speech looks like).
   references: true
   # Where those references' scores are kept (one JSON file per data, seeds and metric settings: they never
-  # depend on the model, and every job of a Table 1 sweep scored them again, ~2 min each); null: always score.
+  # depend on the model, so a Table 1 sweep's jobs need not score them again); null: always score.
   references_cache: ${paths.cache_dir}/references
   # The field's standard gesture metrics beside the KDE (FGD, beat consistency, L1 diversity, CCA) for the
   # test split, every reference row and each dev validation (TensorBoard val/fgd, val/bc): the settings are

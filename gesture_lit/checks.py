@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 from numbers import Integral
+
+import numpy as np
 
 
 def check_integer(
@@ -26,3 +29,33 @@ def check_integer(
         prefix = "" if where is None else f"{where}: "
         raise error(f"{prefix}{name} must be an integer{bound}, got {value!r}")
     return int(value)
+
+
+def load_numbers(path: str | os.PathLike) -> np.ndarray:
+    """The array of a .npy file of real numbers (integers or floats), read without pickle.
+
+    The header's shape and dtype are checked before the array is allocated: a file whose header claims more
+    bytes than it holds (a 5 KB file may claim 1.2 TiB), a bool, complex or object array, or a file that is not
+    a .npy raise ValueError naming the file.
+    """
+    try:
+        with open(path, "rb") as handle:
+            version = np.lib.format.read_magic(handle)
+            if version == (1, 0):
+                shape, _, dtype = np.lib.format.read_array_header_1_0(handle)
+            else:
+                shape, _, dtype = np.lib.format.read_array_header_2_0(handle)
+            held = os.fstat(handle.fileno()).st_size - handle.tell()
+    except (OSError, ValueError) as error:
+        raise ValueError(f"{path}: cannot read it as a .npy array ({error})") from None
+    if not (np.issubdtype(dtype, np.integer) or np.issubdtype(dtype, np.floating)):
+        raise ValueError(f"{path}: an array of {dtype} values, expected real numbers")
+    claimed = int(np.prod(shape, dtype=object)) * dtype.itemsize
+    if claimed > held:
+        raise ValueError(
+            f"{path}: its header claims shape {shape} ({claimed} bytes), the file holds {held} bytes"
+        )
+    try:
+        return np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as error:
+        raise ValueError(f"{path}: cannot read it as a .npy array ({error})") from None

@@ -10,8 +10,10 @@ For each of `samples` noise seeds (seed, seed + 1, ...) it writes `<wav name>_sa
 file units, 20 fps), `.bvh` (the full skeleton, by inverse kinematics, see `gesture_lit.export`; with
 `skeleton`, another character's, `template`, its motion carried over onto its bones) and, with
 video=true, `.mp4` (stick figure with the speech as sound track; the default where the optional `video`
-extra, imageio-ffmpeg, is installed, and said so where it is not). Without `ckpt` it takes the most recent run
-under outputs/, or, where there is none, the model shipped inside the package (`gesture_lit/pretrained/`).
+extra, imageio-ffmpeg, is installed, and said so where it is not). Without `ckpt` it takes the most recent
+finished run under outputs/ (naming it), or, where there is none, the model shipped inside the package
+(`gesture_lit/pretrained/`). Nothing already there is replaced unless overwrite=true, and a killed run's
+leftovers in an output folder are removed by the next run (`heal_interrupted`).
 Features are extracted with the training run's settings and scaled with its scalers, both read from the
 checkpoint, which is data: loading it runs no code from it (see `gesture_lit.checkpoint`). Where more than
 `coverage_warning` (2 %) of a feature's frames lie outside the range of the model's training speech, one
@@ -21,6 +23,7 @@ reports: see `gesture_lit.command`.
 
 from __future__ import annotations
 
+import os
 import sys
 import zlib
 from collections.abc import Callable, Mapping
@@ -31,6 +34,7 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from gesture_lit.atomic import atomic_open, process_alive, remove_stale_temporaries, write_text_atomic
 from gesture_lit.checks import check_integer
 from gesture_lit.command import command_app, in_multirun, run_app
 from gesture_lit.coverage import coverage_warning
@@ -42,31 +46,57 @@ class GenerateError(ValueError):
 
 
 def find_checkpoint(ckpt: str | None, outputs: Path, which: str = "last") -> Path:
-    """A .ckpt file, a run folder (its checkpoints/<which>.ckpt), or None: the newest run under `outputs`."""
+    """A .ckpt file, a finished run's folder (its checkpoints/<which>.ckpt), or None: the newest finished run
+    under `outputs` (`finished_run`), named on stderr; a run folder that has not finished (still training,
+    killed or failed) is refused."""
     if which not in ("last", "best"):
         raise GenerateError(f"which must be last or best, got {which!r}")
     if ckpt is None:
         candidates = sorted(outputs.glob(f"**/checkpoints/{which}.ckpt"), key=lambda p: p.stat().st_mtime)
-        if candidates:
-            return candidates[-1]
+        finished = [path for path in candidates if finished_run(path.parents[1]) is None]
+        if finished:
+            print(
+                f"generate: using {finished[-1]}, the newest finished run's under {outputs}", file=sys.stderr
+            )
+            return finished[-1]
         from gesture_lit.pretrained import SHIPPED_CHECKPOINT, SHIPPED_FACTS
 
         if not SHIPPED_CHECKPOINT.is_file():
-            raise GenerateError(f"no trained run found under {outputs} (give ckpt=<run folder or .ckpt>)")
+            raise GenerateError(f"no finished run found under {outputs} (give ckpt=<run folder or .ckpt>)")
         print(
-            f"generate: no run under {outputs}; using the model shipped with gesture-lit ({SHIPPED_CHECKPOINT}, "
-            f"trained by the command in {SHIPPED_FACTS.name})",
+            f"generate: no finished run under {outputs}; using the model shipped with gesture-lit "
+            f"({SHIPPED_CHECKPOINT}, trained by the command in {SHIPPED_FACTS.name})",
             file=sys.stderr,
         )
         return SHIPPED_CHECKPOINT
     path = Path(ckpt).expanduser()
     if path.is_dir():
+        unfinished = finished_run(path)
+        if unfinished is not None:
+            raise GenerateError(f"ckpt={path}: {unfinished}; give one of its .ckpt files to use it anyway")
         run, path = path, path / "checkpoints" / f"{which}.ckpt"
         if not path.is_file():
             path = reused_model(run) or path
     if not path.is_file():
         raise GenerateError(f"checkpoint not found: {path}")
     return path
+
+
+def finished_run(run: Path) -> str | None:
+    """None where the run folder `run` has finished: its metrics.json records the test evaluation that
+    train.py writes at the end (status ok, or failed by a diagnosis such as mode collapse); otherwise why not."""
+    import json
+
+    try:
+        metrics = json.loads((run / "metrics.json").read_text())
+    except FileNotFoundError:
+        return "the run has not finished (no metrics.json: still training, or killed)"
+    except (OSError, ValueError) as error:
+        return f"its metrics.json cannot be read ({error})"
+    if not isinstance(metrics, dict) or not isinstance(metrics.get("test"), dict):
+        error = metrics.get("error") if isinstance(metrics, dict) else None
+        return f"the run failed ({error})" if error else "its metrics.json records no finished run"
+    return None
 
 
 def reused_model(run: Path) -> Path | None:
@@ -221,6 +251,14 @@ def export_target(
     )
 
 
+def true_or_false(value: object, key: str) -> bool:
+    """A yes / no setting `key`: true / false (also 1 / 0, yes / no)."""
+    text = str(value).lower()
+    if text not in ("1", "true", "yes", "0", "false", "no"):
+        raise GenerateError(f"{key} must be true or false, got {value!r}")
+    return text in ("1", "true", "yes")
+
+
 def want_video(value: object) -> bool:
     """The `video` setting: true / false (also 1 / 0, yes / no), or None (not given): whether the video
     writer is installed."""
@@ -235,10 +273,7 @@ def want_video(value: object) -> bool:
                 file=sys.stderr,
             )
         return available
-    text = str(value).lower()
-    if text not in ("1", "true", "yes", "0", "false", "no"):
-        raise GenerateError(f"video must be true or false, got {value!r}")
-    wanted = text in ("1", "true", "yes")
+    wanted = true_or_false(value, "video")
     if wanted and not available:
         raise GenerateError(
             "video=true needs the video writer: pip install 'gesture-lit[video]' (imageio-ffmpeg), or video=false"
@@ -260,19 +295,87 @@ def speech_files(audio: object) -> list[Path]:
 
 
 def output_folder(value: str | None, wav: Path, log_dir: Path) -> Path:
-    """The folder the samples of `wav` go to: `value`; by default log_dir/generated/<wav name>, in a
-    multirun the job's own folder. GenerateError where it is a file."""
+    """The folder the samples of `wav` go to: `value`; by default log_dir/generated/<wav name>. In a multirun
+    each job has a folder of its own, the job's, or with `value` its subfolder of that name in `value`, so that
+    jobs never write to the same names. GenerateError where it is a file."""
+    from hydra.core.hydra_config import HydraConfig
+
+    job = Path(HydraConfig.get().runtime.output_dir) if in_multirun() else None
     if value is not None:
         out = Path(str(value)).expanduser()
-    elif in_multirun():
-        from hydra.core.hydra_config import HydraConfig
-
-        out = Path(HydraConfig.get().runtime.output_dir)
+        if job is not None:
+            out = out / job.name
+    elif job is not None:
+        out = job
     else:
         out = log_dir / "generated" / wav.stem
     if out.exists() and not out.is_dir():
         raise GenerateError(f"out={out}: is a file, not a folder")
     return out
+
+
+def sample_names(wav: Path, samples: int, video: bool) -> list[str]:
+    """The names of the files written for `wav`, in the order written: `<wav name>_sample<k>` (its whole name
+    before .wav: take.1.wav gives take.1_sample0) with .npy, .bvh and, with `video`, .mp4, for k < `samples`."""
+    extensions = (".npy", ".bvh", ".mp4") if video else (".npy", ".bvh")
+    return [f"{wav.stem}_sample{k}{extension}" for k in range(samples) for extension in extensions]
+
+
+def check_targets(targets: list[Path], overwrite: bool) -> None:
+    """Refuse a run that would write one file twice (two speech files of one name) or, without `overwrite`,
+    replace a file (or link) it did not write; with `overwrite`, say which files it replaces."""
+    seen: set[Path] = set()
+    for path in targets:
+        if path in seen:
+            raise GenerateError(
+                f"{path}: two speech files of this name would write it; give them other names"
+            )
+        seen.add(path)
+    existing = [path for path in targets if os.path.lexists(path)]
+    if not existing:
+        return
+    more = f" (and {len(existing) - 1} more)" if len(existing) > 1 else ""
+    if not overwrite:
+        raise GenerateError(
+            f"{existing[0]} exists{more}: give another out= or overwrite=true to replace what is there"
+        )
+    print(f"generate: overwrite=true: replacing {existing[0]}{more}", file=sys.stderr)
+
+
+# Beside the samples while generate.py writes them (the process id in its name): names the files of the set, one
+# a line after a first line that says what it is; removed once every file is written. One whose process is gone
+# marks a set that a kill cut short (`heal_interrupted`).
+INCOMPLETE_MARKER = "generate-incomplete.{pid}.txt"
+
+
+def write_marker(out: Path, names: list[str]) -> Path:
+    """Mark the set `names` in `out` as being written (`INCOMPLETE_MARKER`); returns the marker."""
+    marker = out / INCOMPLETE_MARKER.format(pid=os.getpid())
+    header = f"generate.py (process {os.getpid()}) is writing these files; while this file is here, they are"
+    header += " an incomplete set"
+    write_text_atomic(marker, "\n".join([header, *names]) + "\n")
+    return marker
+
+
+def heal_interrupted(out: Path) -> None:
+    """Remove from `out` what a killed generate.py left: its temporaries (`remove_stale_temporaries`) and the
+    files of each set it did not finish (named by its marker), one line on stderr for each."""
+    for path in remove_stale_temporaries(out):
+        print(f"generate: removed {path}, the temporary of a killed run", file=sys.stderr)
+    for marker in sorted(out.glob(INCOMPLETE_MARKER.format(pid="*"))):
+        pid = marker.name.split(".")[1]
+        if not pid.isdigit() or process_alive(int(pid)):
+            continue
+        names = [name for name in marker.read_text().splitlines()[1:] if name and Path(name).name == name]
+        removed = [name for name in names if os.path.lexists(out / name)]
+        for name in removed:
+            (out / name).unlink()
+        marker.unlink()
+        print(
+            f"generate: {out}: removed the incomplete set of an interrupted run (process {pid}): "
+            f"{', '.join(removed) or 'no file'}",
+            file=sys.stderr,
+        )
 
 
 def make_folder(out: Path) -> None:
@@ -311,12 +414,21 @@ def run(cfg: DictConfig) -> list[Path]:
         raise GenerateError("audio=<wav file or folder> is required")
     wavs = speech_files(cfg.audio)
     kind, F, p_repeat = noise_settings(cfg)
-    seed = check_integer(cfg.seed, "seed", None, error=GenerateError)
+    seed = check_integer(cfg.seed, "seed", 0, error=GenerateError)
     samples = check_integer(cfg.samples, "samples", 1, error=GenerateError)
     video = want_video(cfg.video)
     limit = coverage_limit(cfg.get("coverage_warning"))
+    overwrite = true_or_false(cfg.get("overwrite", False), "overwrite")
     # checked before any work is done, made once there is output
     outs = [output_folder(cfg.out, wav, Path(cfg.paths.log_dir)) for wav in wavs]
+    names = [sample_names(wav, samples, video) for wav in wavs]
+    folder_sets: dict[Path, list[str]] = {}  # output folder -> the names of the files written there
+    for out, wav_names in zip(outs, names):
+        folder_sets.setdefault(out, []).extend(wav_names)
+    for out in folder_sets:
+        if out.is_dir():
+            heal_interrupted(out)
+    check_targets([out / name for out, wav_names in folder_sets.items() for name in wav_names], overwrite)
     checkpoint = find_checkpoint(cfg.ckpt, Path(str(cfg.outputs)), str(cfg.which))
     from gesture_lit.checkpoint import CheckpointError, load_run
 
@@ -349,37 +461,45 @@ def run(cfg: DictConfig) -> list[Path]:
     fps = float(config["data"]["fps"])
     onto = "" if target.skeleton_map is None else f" on {cfg.template} (skeleton map {target.skeleton_map})"
     written: list[Path] = []
+    markers: list[Path] = []
     reports: list[str] = []
     try:
-        for wav, out, wav_motions in zip(wavs, outs, motions):
+        for out, folder_names in folder_sets.items():
             make_folder(out)
+            markers.append(write_marker(out, folder_names))
+        for wav, out, wav_motions in zip(wavs, outs, motions):
             for k, motion in enumerate(wav_motions):
-                stem = out / f"{wav.stem}_sample{k}"
-                written.append(stem.with_suffix(".npy"))
-                np.save(written[-1], motion.astype(np.float32))
-                written.append(stem.with_suffix(".bvh"))
+                stem = f"{wav.stem}_sample{k}"
+                written.append(out / f"{stem}.npy")
+                with atomic_open(written[-1], "wb") as handle:  # replaces a link, never writes through it
+                    np.save(handle, motion.astype(np.float32))
+                written.append(out / f"{stem}.bvh")
                 positions = motion if target.retarget is None else target.retarget(motion)
                 error = export_bvh(
                     written[-1], positions, target.template, joint_names=target.joints, fps=fps
                 )
                 reports.append(
-                    f"{stem}.bvh: {len(motion)} frames{onto}; IK position error max {error['max_error']:.3g} "
-                    "file units"
+                    f"{out / stem}.bvh: {len(motion)} frames{onto}; IK position error max "
+                    f"{error['max_error']:.3g} file units"
                 )
                 if video:
                     from gesture_lit.render import render_video
                     from gesture_lit.skeleton import joint_roles
 
-                    written.append(stem.with_suffix(".mp4"))
+                    written.append(out / f"{stem}.mp4")
                     render_video(motion, written[-1], fps=fps, joint_names=joint_roles(joints), audio=wav)
     except BaseException as error:
         for path in written:  # no partial outputs
             path.unlink(missing_ok=True)
         if isinstance(error, OSError):  # full disk, read-only folder, ...
-            raise GenerateError(f"{written[-1]}: cannot write it ({error.strerror or error})") from None
+            failed = written[-1] if written else (markers[-1].parent if markers else outs[0])
+            raise GenerateError(f"{failed}: cannot write it ({error.strerror or error})") from None
         if isinstance(error, RuntimeError):  # ffmpeg failed (its message names the file): on one line
             raise GenerateError(" ".join(str(error).split())[:500]) from None
         raise
+    finally:
+        for marker in markers:
+            marker.unlink(missing_ok=True)
     for line in reports:  # only once every file is written
         print(line)
     return written

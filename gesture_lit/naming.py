@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import hashlib
 import re
+import sys
+from pathlib import Path
 
-from omegaconf import OmegaConf
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf
 
 # Characters (after the time prefix, e.g. 16 for "12-00-00-000000_") a run folder's override part may
 # have: well under the 255-byte name limit of common filesystems, leaving room for the full path.
@@ -38,8 +41,38 @@ def safe_dirname(text: object, max_characters: int = MAX_NAME_CHARACTERS) -> str
 
 
 def register_resolvers() -> None:
-    """Make `${safe_dirname:...}` available to configs (idempotent; train.py calls it before Hydra starts)."""
+    """Make `${safe_dirname:...}` and the cluster launcher's `${slurm_gpus:...}` (`gesture_lit.launchers`)
+    available to configs (idempotent; train.py calls it before Hydra starts)."""
+    from gesture_lit.launchers import slurm_gpus
+
     OmegaConf.register_new_resolver("safe_dirname", safe_dirname, replace=True)
+    OmegaConf.register_new_resolver("slurm_gpus", slurm_gpus, replace=True)
+
+
+class OutputFolderCheck(Callback):
+    """A Hydra callback (`callbacks` of conf/hydra/default.yaml and command.yaml): before Hydra makes the run's
+    or the sweep's folder, one below a regular file (`paths.log_dir=<a file>`) is refused in one line, exit
+    status 2, instead of Hydra's traceback of its mkdir."""
+
+    def on_run_start(self, config: DictConfig, **kwargs) -> None:
+        check_output_folder(config, config.hydra.run.dir)
+
+    def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
+        check_output_folder(config, config.hydra.sweep.dir)
+
+
+def check_output_folder(config: DictConfig, folder: object) -> None:
+    """SystemExit(2), after one line naming paths.log_dir, where the nearest existing ancestor of `folder`
+    (itself included) is not a folder."""
+    path = Path(str(folder)).absolute()
+    existing = next(parent for parent in (path, *path.parents) if parent.exists())
+    if not existing.is_dir():
+        where = OmegaConf.select(config, "paths.log_dir")
+        print(
+            f"{config.hydra.job.name}: paths.log_dir={where}: {existing} is a file, not a folder",
+            file=sys.stderr,
+        )
+        raise SystemExit(2)
 
 
 register_resolvers()

@@ -36,6 +36,7 @@ from matplotlib.figure import Figure
 from omegaconf import DictConfig, OmegaConf
 from tqdm.auto import tqdm
 
+from gesture_lit.checks import load_numbers
 from gesture_lit.command import command_app, in_multirun, run_app
 from gesture_lit.data.bvh import Bvh, forward_kinematics, load_bvh, resample
 from gesture_lit.export import as_joint_frames
@@ -357,12 +358,7 @@ def load_motion(path, fps: float = 20.0, max_seconds: float | None = None):
         raise FileNotFoundError(f"{path}: motion file not found")
     suffix = path.suffix.lower()
     if suffix == ".npy":
-        try:
-            positions = np.load(path, allow_pickle=False)
-        except (OSError, ValueError) as error:
-            raise ValueError(f"{path}: cannot read it as a .npy array ({error})") from None
-        if not np.issubdtype(positions.dtype, np.number):
-            raise ValueError(f"{path}: array of dtype {positions.dtype}, expected numbers")
+        positions = load_numbers(path)
         if positions.ndim == 3 and positions.shape[1:] == (len(UPPER_BODY_JOINTS), 3):
             positions = positions.reshape(len(positions), -1)
         if positions.ndim != 2 or positions.shape[1] != 3 * len(UPPER_BODY_JOINTS) or len(positions) == 0:

@@ -14,13 +14,11 @@ Nothing is lost when a training is killed: `training.json` in the entry names th
 and the next run with that signature (the same command again, e.g. a sweep rerun after a machine went down)
 continues from that folder's `checkpoints/last.ckpt` instead of starting over (`unfinished_training`),
 provided the checkpoint's own config has the same signature. Resumed training ends where an uninterrupted
-one would (README, "Reliability").
+one would (docs/reliability.md).
 """
 
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import hashlib
 import json
 import logging
@@ -31,7 +29,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from gesture_lit.atomic import copy_file_atomic, write_json_atomic
+from gesture_lit.atomic import copy_file_atomic, file_lock, write_json_atomic
 from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, CheckpointError, load_run, read_checkpoint
 from gesture_lit.skeleton import map_joints
 
@@ -52,6 +50,7 @@ EVALUATION_ONLY_KEYS = (
     "torch_threads",
     "keep_freed_memory",
     "reuse_trained",
+    "report",
     "model.eval_noise",
     "model.F",
     "model.p_repeat",
@@ -85,7 +84,16 @@ MODEL_KEYS_ADDED_LATER = {
 
 
 def training_signature(cfg: DictConfig) -> str:
-    """A digest of everything that determines the trained weights (data, model, training, seed, code version)."""
+    """A digest of everything that determines the trained weights (data, model, training, seed, code version):
+    of `signature_settings`."""
+    return hashlib.sha256(
+        json.dumps(signature_settings(cfg), sort_keys=True, default=str).encode()
+    ).hexdigest()[:16]
+
+
+def signature_settings(cfg: DictConfig) -> dict:
+    """The settings of `cfg` that determine the trained weights, resolved: the config without the keys that only
+    change how a trained model is evaluated (`EVALUATION_ONLY_KEYS`), plus the code version."""
     tree = OmegaConf.to_container(cfg, resolve=True)
     _corpus_root_within_cache(tree)
     model = tree.get("model") or {}
@@ -124,7 +132,7 @@ def training_signature(cfg: DictConfig) -> str:
         tree["training_noise"] = trained_with
     tree["training_code_version"] = TRAINING_CODE_VERSION
     tree["evaluated_checkpoint"] = cfg.get("eval", {}).get("checkpoint", "last")  # what the store keeps
-    return hashlib.sha256(json.dumps(tree, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    return tree
 
 
 # How a corpus root inside paths.cache_dir enters a signature: relative to it, after this marker.
@@ -164,19 +172,6 @@ def reused_store_checkpoint(metrics: dict) -> Path | None:
 def store_entry(cfg: DictConfig) -> Path:
     """The store's folder for this run's training signature."""
     return Path(cfg.paths.log_dir) / "trained" / training_signature(cfg)
-
-
-@contextlib.contextmanager
-def file_lock(path: Path):
-    """An exclusive lock held while the block runs (other processes wait): parallel sweep jobs with the same
-    training signature train it once."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "a") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def reuse_allowed(cfg: DictConfig) -> bool:

@@ -22,8 +22,9 @@ import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from gesture_lit.atomic import atomic_open, write_json_atomic
+from gesture_lit.atomic import atomic_open, remove_stale_temporaries, write_json_atomic
 from gesture_lit.checkpoint import carry_checkpoints, read_checkpoint
+from gesture_lit.checks import check_integer
 from gesture_lit.eval.evaluate import (
     cached_reference_scores,
     evaluate_model,
@@ -35,23 +36,28 @@ from gesture_lit.eval.evaluate import (
 from gesture_lit.eval.table import row_name
 from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.base import TrainingDiverged
+from gesture_lit.progress import IterationProgressBar
 from gesture_lit.skeleton import links
-from gesture_lit.store import fit_or_reuse
+from gesture_lit.store import fit_or_reuse, signature_settings
 
 log = logging.getLogger(__name__)
 
 
 def record_failure(output_dir: Path, error: BaseException) -> None:
     """metrics.json for a job that crashed: status failed, the error, and its traceback in error.txt
-    (a metrics.json that already records this failure, with more detail, is kept)."""
-    output_dir.mkdir(parents=True, exist_ok=True)
-    (output_dir / "error.txt").write_text("".join(traceback.format_exception(error)))
-    if isinstance(error, TrainingDiverged) and (output_dir / "metrics.json").is_file():
-        return
-    write_json_atomic(
-        output_dir / "metrics.json",
-        {"status": "failed", "error": f"{type(error).__name__}: {error}", "problems": [str(error)]},
-    )
+    (a metrics.json that already records this failure, with more detail, is kept); where even these cannot be
+    written (a full disk), a log line says so."""
+    try:
+        output_dir.mkdir(parents=True, exist_ok=True)
+        (output_dir / "error.txt").write_text("".join(traceback.format_exception(error)))
+        if isinstance(error, TrainingDiverged) and (output_dir / "metrics.json").is_file():
+            return
+        write_json_atomic(
+            output_dir / "metrics.json",
+            {"status": "failed", "error": f"{type(error).__name__}: {error}", "problems": [str(error)]},
+        )
+    except OSError as write_error:  # the disk that stopped the run may take no more
+        log.error("cannot mark the run failed in %s: %s", output_dir, write_error)
 
 
 def build_datamodule(cfg: DictConfig):
@@ -121,6 +127,8 @@ def build_trainer(cfg: DictConfig, model, output_dir: Path) -> L.Trainer:
     iterations = int(cfg.trainer.max_steps)
     if iterations < 1:
         raise ValueError(f"trainer.max_steps must be >= 1 iteration, got {iterations}")
+    if cfg.trainer.get("enable_progress_bar", True):
+        callbacks.append(IterationProgressBar(iterations))  # iterations of the run, not of an epoch
     return instantiate(
         cfg.trainer,
         max_steps=iterations * model.steps_per_iteration,
@@ -168,8 +176,57 @@ def table_row(cfg: DictConfig, model) -> str:
     return row_name(True, unrolled, variating, hp.F, hp.unroll_style, hp.train_noise == "variating")
 
 
+class ResumeError(ValueError):
+    """`resume=` / `ckpt_path=` would continue a training with other settings; the message names the keys."""
+
+
+# Training settings (`signature_settings`) that a resumed training may change: how many iterations it runs (more
+# than the checkpoint's run was given, `check_resumed_settings`), and which checkpoint the run then evaluates.
+RESUMABLE_KEYS = ("trainer.max_steps", "evaluated_checkpoint")
+
+
+def check_resumed_settings(cfg: DictConfig, path: Path, stored: object) -> None:
+    """ResumeError unless `cfg` trains what the checkpoint at `path` (its stored config `stored`) was
+    training: the same training settings, and at least the iterations it was given (more continue it)."""
+    if not isinstance(stored, dict):
+        raise ResumeError(f"resume: {path} stores no config (not a gesture-lit training checkpoint)")
+    before = _flatten(signature_settings(OmegaConf.create(stored)))
+    now = _flatten(signature_settings(cfg))
+    changed = [
+        k
+        for k in sorted(before.keys() | now.keys())
+        if k not in RESUMABLE_KEYS and before.get(k) != now.get(k)
+    ]
+    if changed:
+        shown = ", ".join(f"{k} {_short(before.get(k))} -> {_short(now.get(k))}" for k in changed[:8])
+        more = f" and {len(changed) - 8} more" if len(changed) > 8 else ""
+        raise ResumeError(
+            f"resume: {path} was trained with other settings ({shown}{more}): give the run's own settings; "
+            "only trainer.max_steps may grow"
+        )
+    given, planned = int(cfg.trainer.max_steps), before.get("trainer.max_steps")
+    if isinstance(planned, int) and given < planned:
+        raise ResumeError(
+            f"resume: {path} was trained toward trainer.max_steps={planned}: a continued training may only run "
+            f"more iterations, got trainer.max_steps={given}"
+        )
+
+
+def _short(value: object, width: int = 40) -> str:
+    text = "(absent)" if value is None else repr(value)
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def remove_leftovers(*folders: Path) -> None:
+    """Remove the temporaries that killed writers left in `folders` (`remove_stale_temporaries`), logged."""
+    for folder in folders:
+        for path in remove_stale_temporaries(folder):
+            log.warning("removed %s, the temporary of a killed run", path)
+
+
 def resume_checkpoint(cfg: DictConfig) -> str | None:
-    """The checkpoint to continue from: `ckpt_path`, or `resume=<run folder>`'s checkpoints/last.ckpt."""
+    """The checkpoint to continue from: `ckpt_path`, or `resume=<run folder>`'s checkpoints/last.ckpt, checked
+    (`check_resumed_settings`); the temporaries a kill left beside it are removed."""
     if cfg.get("ckpt_path"):
         path = Path(cfg.ckpt_path)
     elif cfg.get("resume"):
@@ -178,7 +235,9 @@ def resume_checkpoint(cfg: DictConfig) -> str | None:
         return None
     if not path.is_file():
         raise FileNotFoundError(f"resume: no checkpoint at {path}")
-    read_checkpoint(path)  # a truncated or foreign file: CheckpointError naming it, before anything runs
+    # a truncated or foreign file: CheckpointError naming it, before anything runs
+    check_resumed_settings(cfg, path, read_checkpoint(path).get("config"))
+    remove_leftovers(path.parent)
     return str(path)
 
 
@@ -271,7 +330,20 @@ def select_checkpoint(model, output_dir: Path, which: str) -> dict:
     return {"file": "best.ckpt", "iteration": int(state["global_step"]) // model.steps_per_iteration}
 
 
-INTEGER_KEYS = ("seed", "trainer.max_steps", "trainer.val_check_interval")
+# key -> (lowest value or None, whether null is allowed): integers checked before any feature extraction or
+# training (an absent key is not checked).
+INTEGER_KEYS = {
+    "seed": (None, False),
+    "trainer.max_steps": (1, False),
+    "trainer.val_check_interval": (1, False),
+    "torch_threads": (1, True),
+    "data.batch_size": (1, False),
+    "net.embed_dim": (1, False),
+    "net.hidden_size": (1, False),
+    "net.num_layers": (1, False),  # 0 layers would train a per-frame network, not the paper's LSTMs
+    "baseline.max_train_frames": (1, True),  # null: every frame
+    "divergence.max_rollbacks": (0, False),
+}
 # key -> (lowest value, whether the lowest is allowed, highest value or None): numbers that must be finite and
 # in range (a null value skips the check), checked before any feature extraction or training.
 RANGE_KEYS = {
@@ -283,17 +355,25 @@ RANGE_KEYS = {
     "gan.variety_weight": (0.0, True, None),
     "gan.variety_samples": (1, True, None),
     "gan.unroll_steps": (0, True, None),
+    "model.lr_generator": (0.0, False, None),
+    "model.lr_discriminator": (0.0, False, None),
+    "data.align_tolerance_s": (0.0, True, None),
+    "divergence.lr_factor": (0.0, False, 1.0),
+    "eval.collapse_fraction": (0.0, True, 1.0),
 }
+# key -> the values it may take.
+CHOICE_KEYS = {"divergence.on_nan": ("stop", "rollback")}
 
 
 def check_config(cfg: DictConfig) -> None:
-    """Fail at once, naming the key, on values that would otherwise fail late (after feature extraction)."""
-    for key in INTEGER_KEYS:
+    """Fail at once, naming the key, on values that would otherwise fail late (after feature extraction) or
+    train something else than asked."""
+    for key, (minimum, nullable) in INTEGER_KEYS.items():
+        if OmegaConf.select(cfg, key, default="absent") == "absent":
+            continue
         value = OmegaConf.select(cfg, key)
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ValueError(f"{key} must be an integer, got {value!r}")
-    if cfg.trainer.max_steps < 1 or cfg.trainer.val_check_interval < 1:
-        raise ValueError("trainer.max_steps and trainer.val_check_interval must be >= 1 iteration")
+        if value is not None or not nullable:
+            check_integer(value, key, minimum)
     for key, (low, low_allowed, high) in RANGE_KEYS.items():
         value = OmegaConf.select(cfg, key)
         if value is None:
@@ -304,14 +384,40 @@ def check_config(cfg: DictConfig) -> None:
         ):
             bound = f"{'>=' if low_allowed else '>'} {low}" + (f" and <= {high}" if high is not None else "")
             raise ValueError(f"{key} must be a finite number {bound}, got {value!r}")
+    for key in ("gan.betas", "model.betas"):  # Adam's (beta1, beta2); the model's come from gan's
+        betas = OmegaConf.select(cfg, key)
+        if betas is None:
+            continue
+        pair = list(betas) if OmegaConf.is_list(betas) else []
+        if len(pair) != 2 or not all(_is_number(b) and 0.0 <= b < 1.0 for b in pair):
+            raise ValueError(f"{key} must be two numbers >= 0 and < 1 (Adam's betas), got {betas!r}")
+    for key, choices in CHOICE_KEYS.items():
+        value = OmegaConf.select(cfg, key, default=choices[0])
+        if value not in choices:
+            raise ValueError(f"{key} must be one of {', '.join(choices)}, got {value!r}")
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_accelerator(cfg: DictConfig) -> None:
+    """Fail at once, before any data work, where the trainer asks for a GPU that torch cannot use."""
+    accelerator = str(cfg.trainer.get("accelerator", "cpu"))
+    if accelerator in ("gpu", "cuda") and not torch.cuda.is_available():
+        raise ValueError(
+            f"trainer.accelerator={accelerator} (trainer=gpu): torch finds no GPU on this machine; use trainer=cpu"
+        )
 
 
 def train(cfg: DictConfig) -> dict:
     """Fit (or reuse) the configured model, evaluate it on the test split and write `metrics.json`."""
     check_config(cfg)
+    check_accelerator(cfg)
     resume = resume_checkpoint(cfg)  # a missing or broken resume= / ckpt_path= fails here, before any data
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
+    remove_leftovers(output_dir, output_dir / "checkpoints")  # a sweep run again: its killed job's folder
     if cfg.get("torch_threads") is not None:
         torch.set_num_threads(int(cfg.torch_threads))
     if cfg.get("keep_freed_memory") and not keep_freed_memory():
@@ -372,14 +478,36 @@ def train(cfg: DictConfig) -> dict:
     write_json_atomic(output_dir / "metrics.json", metrics)
 
     log_hyperparameters(loggers, cfg, metrics)
+    if getattr(trainer, "global_rank", 0) == 0:  # one page per run, not one per data-parallel process
+        write_run_report(cfg, output_dir, loggers)
     _report(metrics, output_dir)
     return metrics
+
+
+def write_run_report(cfg: DictConfig, output_dir: Path, loggers: list) -> None:
+    """The run's report.html (`gesture_lit.report`, with the settings of `report`; null: none). One that
+    cannot be written is logged and never costs the run its metrics."""
+    settings = cfg.get("report")
+    if not settings:
+        return
+    for logger in loggers:  # the learning curve reads the event files
+        experiment = getattr(logger, "experiment", None)
+        if hasattr(experiment, "flush"):
+            experiment.flush()
+    from gesture_lit.report import write_report
+
+    try:
+        path = write_report(output_dir, **OmegaConf.to_container(settings, resolve=True))
+    except Exception as error:  # a report is never worth a run
+        log.warning("report.html not written: %s", " ".join(f"{type(error).__name__}: {error}".split()))
+    else:
+        log.info("report: %s", path)
 
 
 def final_metrics(metrics: dict) -> dict:
     """The run's headline numbers for TensorBoard's HParams tab (tag -> float): test KDE (mean, standard
     error), the ground truth's, noise and real spread (scaled units), bone-length error (cm), the speed
-    histograms' Hellinger distance, the mode coverage gap, FGD and beat consistency; the ones a run lacks are left out."""
+    histograms' Hellinger distance, the mode coverage gap, FGD, beat consistency and the timing score; the ones a run lacks are left out."""
     test, motion = metrics["test"], metrics["test"].get("motion", {})
     values = {
         "hparam/test_kde": test.get("kde_mean"),
@@ -392,6 +520,7 @@ def final_metrics(metrics: dict) -> dict:
         "hparam/mode_tv": motion.get("mode_tv"),
         "hparam/fgd": (test.get("gesture_metrics") or {}).get("fgd"),
         "hparam/bc": (test.get("gesture_metrics") or {}).get("bc"),
+        "hparam/timing": (test.get("gesture_metrics") or {}).get("timing"),
     }
     return {k: float(v) for k, v in values.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
 

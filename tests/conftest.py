@@ -47,3 +47,20 @@ def run_train_script(arguments: list[str], timeout: float = 600):
     env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), OMP_NUM_THREADS="1")
     command = [sys.executable, str(REPO_ROOT / "train.py"), *arguments]
     return subprocess.run(command, cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+def run_table1_script(arguments: list[str], tmp_path: Path, timeout: float = 600) -> Path:
+    """`python sweeps/table1.py <arguments>` into `tmp_path/out`, its logs and cache in `tmp_path` too (1 torch
+    thread a job); checks that it ran to its table and returns the results folder."""
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "out"
+    command = [sys.executable, str(REPO_ROOT / "sweeps" / "table1.py"), *arguments, "--out", str(out)]
+    command += [f"paths.log_dir={tmp_path / 'logs'}", f"paths.cache_dir={tmp_path / 'cache'}"]
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=timeout)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "total wall time" in result.stdout
+    return out

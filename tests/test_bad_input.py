@@ -396,6 +396,87 @@ def test_bad_numbers_fail_before_anything_runs_naming_the_key(override, key, tmp
     check_config(compose_config(["noise=variating"], tmp_path, tmp_path / "cache"))  # the defaults pass
 
 
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        # issue 34, 6: no LSTM layer trained a per-frame network and reported ok; 1.5 was a TypeError
+        (["net.num_layers=0"], "net.num_layers must be an integer >= 1, got 0"),
+        (["net.num_layers=-1"], "net.num_layers must be an integer >= 1, got -1"),
+        (["net.num_layers=1.5"], "net.num_layers must be an integer >= 1, got 1.5"),
+        # issue 34, 12
+        (["torch_threads=0"], "torch_threads must be an integer >= 1, got 0"),
+        (["torch_threads=-2"], "torch_threads must be an integer >= 1, got -2"),
+        (["data.batch_size=2.5"], "data.batch_size must be an integer >= 1, got 2.5"),
+        (
+            ["model=baseline", "baseline.max_train_frames=0"],
+            "baseline.max_train_frames must be an integer >= 1",
+        ),
+        # issue 34, rough edges: accepted before
+        (["divergence.on_nan=bogus"], "divergence.on_nan must be one of stop, rollback, got 'bogus'"),
+        (["divergence.max_rollbacks=-1"], "divergence.max_rollbacks must be an integer >= 0, got -1"),
+        (["eval.collapse_fraction=-1"], "eval.collapse_fraction must be a finite number >= 0.0 and <= 1.0"),
+        # issue 34, rough edges: messages that did not name their key
+        (["data.align_tolerance_s=-1"], "data.align_tolerance_s must be a finite number >= 0.0"),
+        (["model.lr_discriminator=-1"], "model.lr_discriminator must be a finite number > 0.0"),
+        (["gan.betas=[2,3]"], "gan.betas must be two numbers >= 0 and < 1 (Adam's betas), got [2, 3]"),
+        (["gan.betas=x"], "gan.betas must be two numbers >= 0 and < 1 (Adam's betas), got 'x'"),
+    ],
+)
+def test_bad_sizes_and_choices_fail_before_anything_runs_naming_the_key(overrides, message, tmp_path):
+    from conftest import compose_config
+
+    from gesture_lit.training import check_config
+
+    with pytest.raises(ValueError, match=f"^{re.escape(message)}"):
+        check_config(compose_config(overrides, tmp_path, tmp_path / "cache"))
+    for allowed in (["torch_threads=null"], ["experiment=paper", "model=baseline"]):  # null: the defaults
+        check_config(compose_config(allowed, tmp_path, tmp_path / "cache"))
+
+
+def test_no_lstm_layer_is_one_line_exit_2_and_marks_the_run_failed(tmp_path):
+    """Issue 34, 6, through train.py: the README's promise for bad input."""
+    result = run_train(["net.num_layers=0"], tmp_path)
+    assert_one_line_failure(result, tmp_path / "log", "net.num_layers must be an integer >= 1, got 0")
+
+
+def test_a_full_disk_is_one_line_exit_2_and_marks_the_run_failed(tmp_path):
+    """Issue 34, 10: a file-size limit (ulimit -f 60, as a full disk) while writing a checkpoint was an
+    OSError traceback from atomic.py with no metrics.json; so was one while writing the corpus (wave.py)."""
+    import os
+    import resource
+    import sys
+
+    from conftest import compose_config
+
+    from gesture_lit.training import build_datamodule
+
+    def limited() -> None:  # 60 KB per file: the corpus's WAVs and a checkpoint are larger
+        resource.setrlimit(resource.RLIMIT_FSIZE, (60 * 1024, 60 * 1024))
+
+    def train_limited(cache: Path, run: Path) -> subprocess.CompletedProcess:
+        arguments = ["experiment=tiny", "reuse_trained=false", f"hydra.run.dir={run}"]
+        arguments += [f"paths.log_dir={tmp_path / 'log'}", f"paths.cache_dir={cache}"]
+        env = dict(os.environ, GESTURE_LIT_ROOT=str(REPO_ROOT), OMP_NUM_THREADS="1")
+        command = [sys.executable, str(REPO_ROOT / "train.py"), *arguments]
+        return subprocess.run(
+            command, cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=300, preexec_fn=limited
+        )
+
+    build_datamodule(compose_config(["experiment=tiny"], tmp_path / "prepared", tmp_path / "cache"))
+    for cache, run, named in (
+        # the corpus is there: the FGD extractor or a checkpoint is written, through atomic_open, which names it
+        (tmp_path / "cache", tmp_path / "training", f"File too large: '{tmp_path / 'cache'}"),
+        (tmp_path / "fresh", tmp_path / "corpus", ""),  # the corpus is written first (wave.py: no file named)
+    ):
+        result = train_limited(cache, run)
+        output = result.stdout + result.stderr
+        assert result.returncode == 2 and "Traceback" not in output, output[-3000:]
+        (line,) = [line for line in output.splitlines() if "[ERROR]" in line]
+        assert "OSError: [Errno 27] File too large" in line and named in line and str(run) in line
+        recorded = json.loads((run / "metrics.json").read_text())
+        assert recorded["status"] == "failed" and "File too large" in recorded["error"]
+
+
 def test_audio_with_no_voiced_frames_is_reported_naming_the_file(tmp_path, caplog):
     """A DC offset only (a recording of nothing through a biased input): finite features, and one warning
     that the file holds no pitch."""
@@ -409,3 +490,63 @@ def test_audio_with_no_voiced_frames_is_reported_naming_the_file(tmp_path, caplo
     with caplog.at_level("WARNING", logger="gesture_lit.data.features"):
         assert_finite_features(make_utterance(tmp_path))  # speech: no warning
     assert caplog.records == []
+
+
+def test_trainer_gpu_without_a_gpu_is_one_line_before_any_data_work(tmp_path, monkeypatch):
+    """Issue 34, 11."""
+    from conftest import compose_config
+
+    import gesture_lit.training as training
+
+    def no_data_work(cfg):
+        raise AssertionError("the data were prepared")
+
+    monkeypatch.setattr(training.torch.cuda, "is_available", lambda: False)
+    monkeypatch.setattr(training, "build_datamodule", no_data_work)
+    cfg = compose_config(["experiment=tiny", "trainer=gpu"], tmp_path, tmp_path / "cache")
+    with pytest.raises(ValueError, match=r"^trainer.accelerator=gpu \(trainer=gpu\): torch finds no GPU"):
+        training.train(cfg)
+
+
+def test_audio_at_100_hz_is_one_line_naming_the_file(tmp_path):
+    """Issue 34, 14: a WAV at 100 Hz ended in PraatError: Analysis window too short."""
+    from gesture_lit.data.features import load_sound, prosody_from_sound
+
+    t = np.arange(300) / 100.0
+    wav = write_wav(tmp_path / "low.wav", 0.3 * np.sin(2 * np.pi * 20 * t), 100)
+    with pytest.raises(AudioError, match=r"low.wav: Praat cannot analyse its pitch and intensity at 100 Hz"):
+        prosody_from_sound(load_sound(wav), FPS, name=str(wav))
+
+
+def test_a_log_dir_that_is_a_file_is_one_line_exit_2(tmp_path):
+    """Issue 34, 10: paths.log_dir=<a regular file> was Hydra's traceback of its mkdir (single run and sweep)."""
+    from conftest import run_train_script
+
+    taken = tmp_path / "taken.txt"
+    taken.write_text("x")
+    for flags, log_dir in (([], taken), (["-m", "seed=0,1"], taken / "below")):
+        arguments = [
+            *flags,
+            "experiment=tiny",
+            f"paths.log_dir={log_dir}",
+            f"paths.cache_dir={tmp_path / 'cache'}",
+        ]
+        result = run_train_script(arguments)
+        assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr[-3000:]
+        assert result.stderr.strip().splitlines() == [
+            f"train: paths.log_dir={log_dir}: {taken} is a file, not a folder"
+        ]
+    assert taken.read_text() == "x"
+
+
+def test_a_wav_whose_header_claims_more_than_it_holds_is_one_line_naming_it(tmp_path):
+    """Issue 34, rough edges: it was read zero-padded to the header's length, with a Praat warning that did
+    not name the file."""
+    from gesture_lit.data.features import load_sound
+
+    whole = write_wav(tmp_path / "whole.wav", voice(16000), 16000).read_bytes()
+    cut = tmp_path / "cut.wav"
+    cut.write_bytes(whole[: len(whole) // 2])
+    with pytest.raises(AudioError, match=r"cut.wav: truncated: its header claims more samples than it holds"):
+        load_sound(cut)
+    assert load_sound(tmp_path / "whole.wav").duration == pytest.approx(2.0)

@@ -506,3 +506,19 @@ def test_equal_rates_return_the_input_and_bad_arguments_raise():
             resample(frames, source_fps, 20.0, method="cubic")
     with pytest.raises(ValueError, match="positive"):
         resample(frames, 0.0, 20.0)
+
+
+def test_node_names_used_twice_are_warned_about_naming_the_file(tmp_path, caplog):
+    """Issue 34, rough edges: duplicate joint names passed without a message (index finds the first)."""
+    path = tmp_path / "twice.bvh"
+    path.write_text(
+        "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xposition Yposition Zposition\n"
+        "\tJOINT Arm\n\t{\n\t\tOFFSET 1 0 0\n\t\tCHANNELS 1 Zrotation\n\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 1 0 0\n"
+        "\t\t}\n\t}\n\tJOINT Arm\n\t{\n\t\tOFFSET -1 0 0\n\t\tCHANNELS 1 Zrotation\n\t\tEnd Site\n\t\t{\n"
+        "\t\t\tOFFSET -1 0 0\n\t\t}\n\t}\n}\nMOTION\nFrames: 1\nFrame Time: 0.05\n0 0 0 0 0\n"
+    )
+    with caplog.at_level("WARNING", logger="gesture_lit.data.bvh"):
+        bvh = load_bvh(path)
+    (line,) = [r.getMessage() for r in caplog.records]
+    assert line == f"{path}: node names used more than once: Arm, Arm_End (the first of each is used)"
+    assert bvh.index(["Arm"]).tolist() == [1]

@@ -133,7 +133,7 @@ def test_train_help_offers_only_real_options_of_each_group():
     result = run_train_script(["--help"], timeout=120)
     assert result.returncode == 0, result.stderr
     (data,) = [line for line in result.stdout.splitlines() if line.startswith("data: ")]
-    assert data == "data: beat, folder, genea2020, genea2022, synthetic, takeuchi, zeggs"
+    assert data == "data: beat, folder, genea2020, genea2022, synthetic, synthetic_v2, takeuchi, zeggs"
     assert "data_base" not in result.stdout
 
 

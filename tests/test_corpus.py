@@ -103,3 +103,35 @@ def test_folder_corpus_ratios_give_a_small_folder_a_test_split(tmp_path):
     splits = FolderCorpus(tmp_path).splits()
     assert (len(splits.train), len(splits.dev), len(splits.test)) == (3, 1, 1)
     assert len(FolderCorpus(tmp_path, dev_ratio=0.0, test_ratio=0.0).splits().train) == 5
+
+
+def test_the_embedded_corpus_is_generated_under_a_lock(tmp_path, monkeypatch):
+    """Parallel sweep jobs on a fresh cache take turns: the corpus is built while its lock is held, so a second
+    job waits and then finds it complete instead of moving its own copy over the one the first job reads."""
+    import fcntl
+
+    from gesture_lit.data import synthetic
+    from gesture_lit.data.corpus import SyntheticCorpus
+
+    corpus = SyntheticCorpus(tmp_path / "synthetic", n_train=1, n_dev=1, n_test=1)
+    lock = corpus.root.parent / f"{corpus.root.name}.lock"
+    held = []
+
+    def generate(root, **options):
+        with open(lock, "a") as other:  # another open file: flock conflicts with the holder's
+            try:
+                fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                held.append(True)
+            else:
+                held.append(False)
+                fcntl.flock(other, fcntl.LOCK_UN)
+        takeuchi_folder(Path(root), [20, 1092, 1093])
+        return Path(root)
+
+    monkeypatch.setattr(synthetic, "generate_corpus", generate)
+    splits = corpus.splits()
+    assert held == [True]
+    assert [len(splits.train), len(splits.dev), len(splits.test)] == [1, 1, 1]
+    with open(lock, "a") as after:  # released once the corpus is there
+        fcntl.flock(after, fcntl.LOCK_EX | fcntl.LOCK_NB)

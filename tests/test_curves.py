@@ -8,14 +8,18 @@ from gesture_lit.eval.curves import learning_curve_figure, main, read_scalars, r
 pytest.importorskip("tensorboard")
 
 
-def write_run(folder, kde, bone, row=None, start=99):
-    """A run folder whose TensorBoard logs hold validations after iterations start+1, start+101, ..."""
+def write_run(folder, kde, bone, row=None, start=99, lightning=True):
+    """A run folder whose TensorBoard logs hold validations at steps start, start+100, ...: as Lightning
+    logged them (lightning=True: after iterations start+1, ..., with an `epoch` scalar beside each), or as the
+    models write them now (at the iteration they follow, no `epoch`)."""
     from torch.utils.tensorboard import SummaryWriter
 
     writer = SummaryWriter(str(folder / "tb"))
     for i, (k, b) in enumerate(zip(kde, bone)):
         writer.add_scalar("val/kde", k, start + 100 * i)
         writer.add_scalar("val/bone_error_mean", b, start + 100 * i)
+        if lightning:
+            writer.add_scalar("epoch", i, start + 100 * i)
     writer.close()
     if row is not None:
         (folder / "metrics.json").write_text(json.dumps({"row": row}))
@@ -28,6 +32,19 @@ def test_validations_are_read_at_the_iteration_they_follow(tmp_path):
     assert iterations.tolist() == [100, 200, 300]
     assert np.allclose(kde, [-900.0, -80.0, -60.5])
     assert np.allclose(scalars["val/bone_error_mean"][1], [2.0, 0.5, 0.25])
+
+
+def test_scalars_the_models_write_are_read_at_their_iteration(tmp_path):
+    write_run(tmp_path, [-900.0, -80.0], [2.0, 0.5], start=100, lightning=False)
+    write_run(tmp_path, [-70.0], [0.4], start=300, lightning=False)  # a resumed run's own event file
+    iterations, kde = read_scalars(tmp_path)["val/kde"]
+    assert iterations.tolist() == [100, 200, 300] and np.allclose(kde, [-900.0, -80.0, -70.0])
+
+
+def test_an_old_run_continued_by_todays_code_keeps_one_iteration_axis(tmp_path):
+    write_run(tmp_path, [-900.0, -80.0], [2.0, 0.5])  # Lightning's: steps 99, 199
+    write_run(tmp_path, [-70.0], [0.4], start=300, lightning=False)
+    assert read_scalars(tmp_path)["val/kde"][0].tolist() == [100, 200, 300]
 
 
 def test_a_resumed_run_merges_its_event_files(tmp_path):
@@ -55,3 +72,25 @@ def test_the_command_writes_the_figure_and_labels_runs_by_row(tmp_path, capsys):
 def test_a_folder_without_logs_is_one_error(tmp_path, capsys):
     assert main([str(tmp_path)]) == 2
     assert "no TensorBoard event file" in capsys.readouterr().err
+
+
+def test_the_discriminator_figure_has_a_panel_per_run_with_its_three_curves(tmp_path):
+    from torch.utils.tensorboard import SummaryWriter
+
+    from gesture_lit.eval.curves import DISCRIMINATOR_TAGS, discriminator_figure
+
+    runs = {}
+    for name, tags in (("a", list(DISCRIMINATOR_TAGS)), ("b", ["val/d_real_dev"])):
+        writer = SummaryWriter(str(tmp_path / name / "tb"))
+        for step in (99, 199):
+            for tag in tags:
+                writer.add_scalar(tag, 0.5, step)
+        writer.close()
+        runs[name] = read_scalars(tmp_path / name)
+    figure = discriminator_figure(runs)
+    visible = [axis for axis in figure.axes if axis.get_visible()]
+    assert [len(axis.lines) - 1 for axis in visible] == [3, 1]  # each panel also draws the 0.5 line
+    out = tmp_path / "d.png"
+    assert (
+        main([str(tmp_path / "a"), "--discriminator", "--out", str(out)]) == 0 and out.stat().st_size > 1000
+    )

@@ -86,3 +86,17 @@ def test_shared_range_scaler_keeps_relative_sizes():
     np.testing.assert_allclose([scaled[:, 1].min(), scaled[:, 1].max()], [-0.1, 0.1])
     restored = MinMaxScaler.from_state_dict(MinMaxScaler(shared_range=True).fit(frames).state_dict())
     np.testing.assert_allclose(restored.inverse_transform(scaled), frames)
+
+
+def test_a_range_floor_keeps_a_near_constant_coordinate_at_its_true_size():
+    frames = np.stack([np.linspace(0.0, 40.0, 50), np.linspace(95.0, 95.002, 50)], axis=1)  # cm
+    stretched = MinMaxScaler().fit(frames).transform(frames)
+    assert np.abs(stretched[:, 1]).max() == pytest.approx(1.0)  # 0.002 cm blown up to the full range
+    floored = MinMaxScaler(range_floor=1.0).fit(frames)
+    scaled = floored.transform(frames)
+    assert np.abs(scaled[:, 0]).max() == pytest.approx(1.0)  # a wide coordinate as before
+    assert np.ptp(scaled[:, 1]) == pytest.approx(
+        0.002 / 0.5, rel=1e-6
+    )  # 0.002 cm over a half-range of 0.5 cm
+    restored = MinMaxScaler.from_state_dict(floored.state_dict())
+    np.testing.assert_allclose(restored.inverse_transform(scaled), frames, atol=1e-9)

@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from gesture_lit.data.bvh import Bvh, BvhJoint, forward_kinematics, load_bvh, resample
-from gesture_lit.data.synthetic import _skeleton_joints
+from gesture_lit.data.synthetic_skeleton import skeleton_joints
 from gesture_lit.export import (
     euler_to_matrix,
     export_bvh,
@@ -36,7 +36,7 @@ def compose_like_bvh(angles: np.ndarray, order: str) -> np.ndarray:
 
 def synthetic_template(n_frames: int, amplitude_deg: float, seed: int) -> Bvh:
     """The synthetic corpus skeleton with every channel (root translation included) uniformly random."""
-    joints = _skeleton_joints()
+    joints = skeleton_joints()
     n_channels = sum(len(j.channels) for j in joints)
     motion = np.random.default_rng(seed).uniform(-amplitude_deg, amplitude_deg, (n_frames, n_channels))
     return Bvh(joints, 1.0 / 24.0, motion)

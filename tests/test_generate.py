@@ -1,6 +1,8 @@
 """generate.py on a speech file that is not in the corpus: outputs, BVH round trip, video streams, errors;
 its Hydra command line (--help, multirun, a folder of WAVs)."""
 
+import json
+import os
 import re
 import subprocess
 import sys
@@ -220,6 +222,7 @@ def test_noise_lengths_out_of_range_are_one_line(tmp_path, capsys):
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
 
     for bad, key in (
+        ("seed=-1", "seed"),  # issue 34, rough edges: a numpy error that named no key
         ("noise.F=0", "noise.F"),
         ("noise.F=-5", "noise.F"),
         ("noise.p_repeat=2", "noise.p_repeat"),
@@ -243,15 +246,16 @@ def test_a_run_that_reused_a_trained_model_generates_from_the_store(tmp_path, ca
     shutil.copyfile(SHIPPED_CHECKPOINT, store / "model.ckpt")
     run_folder = tmp_path / "log" / "runs" / "reusing"
     run_folder.mkdir(parents=True)
-    (run_folder / "metrics.json").write_text(json.dumps({"checkpoint_source": f"reused {store}"}))
+    finished = {"status": "ok", "test": {}}  # a run's metrics.json once it has finished
+    (run_folder / "metrics.json").write_text(json.dumps({**finished, "checkpoint_source": f"reused {store}"}))
     wav = tone_wav(tmp_path / "speech.wav")
     out = tmp_path / "out"
     arguments = [f"ckpt={run_folder}", f"audio={wav}", f"out={out}", "samples=1", "video=false"]
     assert main(arguments) == 0
     assert str(store / "model.ckpt") in capsys.readouterr().err
     assert (out / "speech_sample0.bvh").is_file()
-    (run_folder / "metrics.json").write_text(json.dumps({"checkpoint_source": "trained"}))
-    assert main(arguments) == 2
+    (run_folder / "metrics.json").write_text(json.dumps({**finished, "checkpoint_source": "trained"}))
+    assert main([*arguments, f"out={tmp_path / 'again'}"]) == 2
     assert "checkpoint not found" in capsys.readouterr().err
 
 
@@ -431,7 +435,7 @@ def test_speech_inside_the_training_range_gives_no_warning(tmp_path, capsys):
     assert coverage_warning(wav, frames, MinMaxScaler().fit(frames), "speech", 0.0) is None
 
 
-# The figures the README gives for the shipped model on the CMU ARCTIC recordings (% of frames outside).
+# The figures docs/corpus.md gives for the shipped model on the CMU ARCTIC recordings (% of frames outside).
 ARCTIC_OUTSIDE = {
     "arctic_a0007": {"energy": 0.0, "d_energy": 0.0, "dd_energy": 0.0, "f0": 0.0, "d_f0": 2.5, "dd_f0": 0.0},
     "arctic_a0009": {"energy": 0.0, "d_energy": 0.0, "dd_energy": 0.0, "f0": 0.0, "d_f0": 0.0, "dd_f0": 0.0},
@@ -568,3 +572,183 @@ def test_skeleton_without_a_template_or_a_template_without_the_joints_is_one_lin
     assert main([*common, f"template={other}", "skeleton=mine"]) == 2
     assert "skeleton='mine' is not a skeleton map; known: auto, paper" in one_line_error(capsys)
     assert not (tmp_path / "o").exists()
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Nothing overwritten, nothing left half-written (issue 34, defects 1-4 and 7)
+
+
+def dead_process_id() -> int:
+    """The id of a process that has exited (a leftover's writer, killed)."""
+    process = subprocess.Popen([sys.executable, "-c", ""])
+    process.wait()
+    return process.pid
+
+
+def test_a_multirun_with_out_writes_each_job_into_a_folder_of_its_own(tmp_path, capsys):
+    """Issue 34, 1: with out=, seed 1's samples replaced seed 0's (2 files of 4, exit 0)."""
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    wavs = [tone_wav(tmp_path / "a.wav"), tone_wav(tmp_path / "b.wav", seconds=1.5)]
+    out = tmp_path / "mr"
+    arguments = ["-m", f"audio={wavs[0]},{wavs[1]}", "seed=0,1", "samples=1", "video=false", f"out={out}"]
+    assert main([*arguments, f"ckpt={SHIPPED_CHECKPOINT}", f"paths.log_dir={tmp_path / 'log'}"]) == 0
+    samples = sorted(out.glob("*/*.npy"))
+    assert [p.name for p in samples] == ["a_sample0.npy"] * 2 + ["b_sample0.npy"] * 2
+    assert len({p.parent for p in samples}) == 4
+    assert not np.allclose(np.load(samples[0]), np.load(samples[1]))  # seed 0 and seed 1, both kept
+    assert sorted(paths_printed(capsys)) == sorted(
+        map(str, [*samples, *(p.with_suffix(".bvh") for p in samples)])
+    )
+
+
+def test_a_run_that_would_replace_files_is_refused_unless_overwrite(tmp_path, capsys):
+    """Issue 34, 1: no run replaces a file it did not write without saying so."""
+    out = tmp_path / "out"
+    assert shipped(tmp_path, f"out={out}", "video=false") == 0
+    first = np.load(out / "speech_sample0.npy")
+    capsys.readouterr()
+    assert shipped(tmp_path, f"out={out}", "video=false", "seed=5") == 2
+    line = one_line_error(capsys)
+    assert f"{out / 'speech_sample0.npy'} exists (and 3 more)" in line and "overwrite=true" in line
+    np.testing.assert_array_equal(np.load(out / "speech_sample0.npy"), first)
+    assert shipped(tmp_path, f"out={out}", "video=false", "seed=5", "overwrite=true") == 0
+    assert "overwrite=true: replacing" in capsys.readouterr().err
+    assert not np.allclose(np.load(out / "speech_sample0.npy"), first)
+
+
+def test_wav_names_with_dots_or_interpolations_keep_their_whole_name(tmp_path, capsys):
+    """Issue 34, 2: take.1.wav and take.2.wav both wrote take.npy (names built with with_suffix), and
+    ${oc.env:HOME}.wav wrote ${oc.npy."""
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    folder = tmp_path / "speech"
+    folder.mkdir()
+    stems = ["take.1", "take.2", "${oc.env:HOME}"]
+    for stem in stems:
+        tone_wav(folder / f"{stem}.wav", seconds=1.0)
+    out = tmp_path / "out"
+    common = [f"ckpt={SHIPPED_CHECKPOINT}", "samples=2", "video=false", f"out={out}"]
+    assert main([*common, f"audio={folder}"]) == 0
+    expected = sorted(f"{s}_sample{k}{e}" for s in stems for k in (0, 1) for e in (".npy", ".bvh"))
+    assert sorted(p.name for p in out.iterdir()) == expected
+    assert sorted(paths_printed(capsys)) == sorted(str(out / name) for name in expected)
+    same = tmp_path / "same"  # two files of one name in a folder: refused before any work
+    same.mkdir()
+    tone_wav(same / "a.wav", seconds=1.0)
+    tone_wav(same / "a.WAV", seconds=1.0)
+    assert main([*common, f"audio={same}", f"out={tmp_path / 'o2'}"]) == 2
+    assert "a_sample0.npy: two speech files of this name would write it" in one_line_error(capsys)
+    assert not (tmp_path / "o2").exists()
+
+
+def test_a_link_in_the_output_folder_is_replaced_never_written_through(tmp_path, capsys):
+    """Issue 34, 3: np.save wrote through an existing link (out/x.npy -> victim.txt overwrote victim.txt)."""
+    out = tmp_path / "out"
+    out.mkdir()
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    (out / "speech_sample0.npy").symlink_to(victim)
+    assert shipped(tmp_path, f"out={out}", "video=false") == 2
+    assert f"{out / 'speech_sample0.npy'} exists" in one_line_error(capsys)
+    assert shipped(tmp_path, f"out={out}", "video=false", "overwrite=true") == 0
+    assert victim.read_text() == "precious"
+    assert not (out / "speech_sample0.npy").is_symlink()
+    assert np.load(out / "speech_sample0.npy").shape[1] == 33
+    capsys.readouterr()
+
+
+def test_a_killed_runs_temporaries_and_incomplete_set_are_cleaned_up_by_the_next_run(tmp_path, capsys):
+    """Issue 34, 4: kill -9 left hidden temporaries (an orphaned ffmpeg finishes its mp4) and a complete
+    sample0 that looked like a finished set. The next run removes them, saying so."""
+    out = tmp_path / "out"
+    out.mkdir()
+    pid = dead_process_id()
+    leftovers = [
+        out / f".speech_sample1.{pid}.0123456789ab.tmp.mp4",
+        out / f".speech_sample1.bvh.{pid}.x1y2.tmp",
+    ]
+    for path in leftovers:
+        path.write_bytes(b"half")
+    for name in ("speech_sample0.npy", "speech_sample0.bvh"):
+        (out / name).write_bytes(b"the killed run's")
+    marker = out / f"generate-incomplete.{pid}.txt"
+    marker.write_text("generate.py was writing\nspeech_sample0.npy\nspeech_sample0.bvh\nspeech_sample1.npy\n")
+    running = out / f".speech_sample1.npy.{os.getpid()}.abcd.tmp"  # a live writer's: kept
+    running.write_bytes(b"in progress")
+    assert shipped(tmp_path, f"out={out}", "video=false") == 0
+    err = capsys.readouterr().err
+    assert f"{out}: removed the incomplete set of an interrupted run (process {pid})" in err
+    assert all(str(path) in err for path in leftovers)
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [running.name] + [f"speech_sample{k}{e}" for k in (0, 1) for e in (".npy", ".bvh")]
+    )
+    assert np.load(out / "speech_sample0.npy").shape[1] == 33
+
+
+def test_a_set_being_written_is_marked_incomplete_until_every_file_is_written(tmp_path, capsys, monkeypatch):
+    """Issue 34, 4: while generate.py writes (and where a kill stops it), a marker names the set."""
+    import gesture_lit.export
+
+    real_export, seen = gesture_lit.export.export_bvh, []
+
+    def export_and_look(path, *args, **kwargs):
+        seen.append(sorted(p.name for p in path.parent.glob("generate-incomplete.*.txt")))
+        (marker,) = path.parent.glob("generate-incomplete.*.txt")
+        seen.append(marker.read_text().splitlines()[1:])
+        return real_export(path, *args, **kwargs)
+
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    monkeypatch.setattr(gesture_lit.export, "export_bvh", export_and_look)
+    folder, out = tmp_path / "speech", tmp_path / "out"
+    folder.mkdir()
+    for stem in ("a", "b"):  # two speech files, one output folder: one marker names both sets
+        tone_wav(folder / f"{stem}.wav", seconds=1.0)
+    arguments = [f"ckpt={SHIPPED_CHECKPOINT}", f"audio={folder}", "samples=2", "video=false", f"out={out}"]
+    assert main(arguments) == 0
+    assert seen[0] == [f"generate-incomplete.{os.getpid()}.txt"]
+    assert seen[1] == [f"{s}_sample{k}{e}" for s in ("a", "b") for k in (0, 1) for e in (".npy", ".bvh")]
+    assert not list(out.glob("generate-incomplete.*"))  # finished: no marker
+    capsys.readouterr()
+
+
+def finished_metrics(run, **metrics):
+    (run / "metrics.json").write_text(json.dumps(metrics))
+
+
+def test_without_ckpt_generate_takes_the_newest_finished_run_and_names_it(tmp_path, capsys):
+    """Issue 34, 7: the newest last.ckpt was taken, also of a run still training, killed or failed, unnamed;
+    and ckpt=<run folder> of a run in progress was accepted."""
+    import shutil
+    import time
+
+    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+
+    log = tmp_path / "log"
+    runs = {name: log / "runs" / name for name in ("finished", "failed", "training")}
+    for run in runs.values():  # the finished run is the oldest
+        (run / "checkpoints").mkdir(parents=True)
+        shutil.copyfile(SHIPPED_CHECKPOINT, run / "checkpoints" / "last.ckpt")
+        time.sleep(0.01)
+    finished_metrics(runs["finished"], status="ok", test={"kde_mean": -1.0})
+    finished_metrics(runs["failed"], status="failed", error="ValueError: bad")
+    wav = tone_wav(tmp_path / "speech.wav")
+    common = [f"audio={wav}", "samples=1", "video=false", f"paths.log_dir={log}"]
+    assert main([*common, f"out={tmp_path / 'o'}"]) == 0
+    err = capsys.readouterr().err
+    assert (
+        f"generate: using {runs['finished'] / 'checkpoints' / 'last.ckpt'}, the newest finished run's" in err
+    )
+    for name, reason in (
+        ("training", "the run has not finished (no metrics.json"),
+        ("failed", "ValueError: bad"),
+    ):
+        assert main([*common, f"ckpt={runs[name]}", f"out={tmp_path / name}"]) == 2
+        line = one_line_error(capsys)
+        assert f"ckpt={runs[name]}: " in line and reason in line
+    assert (
+        main([*common, f"ckpt={runs['training'] / 'checkpoints' / 'last.ckpt'}", f"out={tmp_path / 'f'}"])
+        == 0
+    )
+    capsys.readouterr()

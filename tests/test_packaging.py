@@ -57,3 +57,25 @@ def sources(module: str) -> set[str]:
             )
         }
     return {name.lower().replace("_", "-") for name in names}
+
+
+def test_make_installs_every_extra_so_ci_runs_the_tests_that_need_them():
+    """`make` (and so CI's `make test`) installs each extra pyproject.toml declares: the launcher tests run in
+    CI instead of skipping, and every README command (a joblib or submitit sweep too) works after `make`."""
+    makefile = (REPO_ROOT / "Makefile").read_text()
+    (extras,) = re.findall(r"^EXTRAS := (.+)$", makefile, flags=re.M)
+    assert sorted(extras.split(",")) == sorted(project()["optional-dependencies"])
+    (install,) = [line for line in makefile.splitlines() if "pip install" in line and " -e " in line]
+    assert "[$(EXTRAS)]" in install
+    assert re.search(r"^\$\(STAMP\): .*\bpyproject\.toml\b.*\bMakefile\b", makefile, flags=re.M)
+
+
+def test_the_launchers_extra_provides_the_launchers_the_readme_uses():
+    """hydra/launcher=joblib and the submitit launchers (conf/hydra/launcher/slurm.yaml builds on them)."""
+    import hydra_plugins.hydra_joblib_launcher  # noqa: F401
+    import hydra_plugins.hydra_submitit_launcher  # noqa: F401
+
+    assert declared_names(project()["optional-dependencies"]["launchers"]) == {
+        "hydra-joblib-launcher",
+        "hydra-submitit-launcher",
+    }

@@ -88,3 +88,22 @@ def test_a_run_that_reused_a_trained_model_ships_the_store_entry(tmp_path, share
     generator = {k: v for k, v in slim.state_dict().items() if not k.startswith("discriminator.")}
     assert all(np.array_equal(v.numpy(), stored.state_dict()[k].numpy()) for k, v in generator.items())
     assert json.loads(facts.read_text())["command"] == "python train.py experiment=tiny"
+
+
+def test_shipping_takes_the_runs_plain_settings_and_refuses_a_resolvers(tmp_path):
+    """Issue 34, rough edges: ${oc.env:HOME} in a run's .hydra/config.yaml was resolved on the maintainer's
+    machine into the shipped checkpoint."""
+    from gesture_lit.pretrained import evaluation_settings
+
+    run = tmp_path / "run"
+    (run / ".hydra").mkdir(parents=True)
+    config = run / ".hydra" / "config.yaml"
+    config.write_text(
+        "noise:\n  kind: variating\n  F: 40\nmodel:\n  eval_noise: ${noise.kind}\n  F: ${noise.F}\n  p_repeat: 0.5\n"
+    )
+    assert evaluation_settings(run) == {"eval_noise": "variating", "F": 40, "p_repeat": 0.5}
+    config.write_text("model:\n  eval_noise: repeat\n  F: ${oc.env:HOME}\n")
+    with pytest.raises(
+        ValueError, match=r"config.yaml: model.F is '\$\{oc.env:HOME\}', not a value of the run"
+    ):
+        evaluation_settings(run)

@@ -238,3 +238,85 @@ def test_resuming_from_a_truncated_checkpoint_names_the_file_in_one_line(tmp_pat
         with pytest.raises(CheckpointError) as error:
             resume_checkpoint(cfg)
         assert str(last) in str(error.value) and "\n" not in str(error.value)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Resume continues the training it names, or refuses in one line (issue 34, defect 5)
+
+SHORT_RUN = [*TINY_RUN, "trainer.max_steps=3", "eval.references=false"]
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory, shared_cache):
+    """A finished tiny training of 3 iterations (its checkpoints/last.ckpt stores its config)."""
+    folder = tmp_path_factory.mktemp("short_run")
+    train(compose_config(SHORT_RUN, folder, shared_cache))
+    return folder
+
+
+@pytest.mark.parametrize(
+    "override, named",
+    [
+        ("gan.lr=0.05", "model.lr_generator 0.001 -> 0.05"),  # was recorded, and trained on at 0.001
+        ("model=cgan", "model.unroll_steps 2 -> 0"),  # the unrolled CGAN's weights scored as CGAN*
+        ("data.corpus.seed=5", "data.corpus.seed 0 -> 5"),  # another corpus
+        ("net.hidden_size=16", "model.hidden_size 8 -> 16"),  # a load_state_dict traceback
+        ("model=baseline", "model._target_"),
+        ("trainer.val_check_interval=1", "trainer.val_check_interval 3 -> 1"),
+    ],
+)
+def test_resume_refuses_changed_training_settings_naming_the_keys(
+    short_run, tmp_path, shared_cache, override, named
+):
+    from gesture_lit.training import ResumeError, resume_checkpoint
+
+    cfg = compose_config([*SHORT_RUN, override, f"resume={short_run}"], tmp_path, shared_cache)
+    with pytest.raises(ResumeError) as error:
+        resume_checkpoint(cfg)
+    message = str(error.value)
+    assert (
+        named in message and str(short_run / "checkpoints" / "last.ckpt") in message and "\n" not in message
+    )
+
+
+def test_resume_allows_more_iterations_only(short_run, tmp_path, shared_cache):
+    """trainer.max_steps below the checkpoint's trained nothing without a word; more continue it. Evaluation
+    settings may change too."""
+    from gesture_lit.training import ResumeError, resume_checkpoint
+
+    last = str(short_run / "checkpoints" / "last.ckpt")
+    for overrides in ([], ["trainer.max_steps=6"], ["eval.checkpoint=best", "noise=variating"]):
+        cfg = compose_config([*SHORT_RUN, *overrides, f"resume={short_run}"], tmp_path, shared_cache)
+        assert resume_checkpoint(cfg) == last
+    cfg = compose_config([*SHORT_RUN, "trainer.max_steps=2", f"ckpt_path={last}"], tmp_path, shared_cache)
+    with pytest.raises(ResumeError, match=r"trainer.max_steps=3: a continued training may only run more"):
+        resume_checkpoint(cfg)
+
+
+def test_resume_removes_the_temporaries_a_kill_left_beside_the_checkpoint(short_run, tmp_path, shared_cache):
+    """Issue 34, 4: a kill -9 while a checkpoint was written left a hidden .last.ckpt.*.tmp for good."""
+    from gesture_lit.training import resume_checkpoint
+
+    process = subprocess.Popen([sys.executable, "-c", ""])
+    process.wait()
+    stale = short_run / "checkpoints" / f".last.ckpt.{process.pid}.k2x9q1zz.tmp"
+    live = short_run / "checkpoints" / f".last.ckpt.{os.getpid()}.abcdefgh.tmp"  # a writer still running
+    for path in (stale, live):
+        path.write_bytes(b"half a checkpoint")
+    resume_checkpoint(compose_config([*SHORT_RUN, f"resume={short_run}"], tmp_path, shared_cache))
+    assert not stale.exists() and live.exists()
+    live.unlink()
+
+
+def test_a_refused_resume_is_one_line_exit_2_and_marks_the_run_failed(short_run, tmp_path, shared_cache):
+    from conftest import run_train_script
+
+    run = tmp_path / "run"
+    arguments = [*SHORT_RUN, "gan.lr=0.05", f"resume={short_run}", f"hydra.run.dir={run}"]
+    result = run_train_script([*arguments, f"paths.cache_dir={shared_cache}", f"paths.log_dir={tmp_path}"])
+    output = result.stdout + result.stderr
+    assert result.returncode == 2 and "Traceback" not in output, output[-3000:]
+    (line,) = [line for line in output.splitlines() if "[ERROR]" in line]
+    assert "ResumeError: resume: " in line and "model.lr_generator 0.001 -> 0.05" in line
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["status"] == "failed" and "model.lr_generator" in metrics["error"]

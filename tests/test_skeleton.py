@@ -5,7 +5,8 @@ import pytest
 import torch
 
 from gesture_lit.data.bvh import Bvh
-from gesture_lit.data.synthetic import _skeleton_joints, sample_motion
+from gesture_lit.data.synthetic import sample_motion
+from gesture_lit.data.synthetic_skeleton import skeleton_joints
 from gesture_lit.models.networks import Generator, SkeletonPose
 from gesture_lit.skeleton import (
     UPPER_BODY_JOINTS,
@@ -30,7 +31,7 @@ PLAN = {
 
 
 def corpus_bvh() -> Bvh:
-    return Bvh(_skeleton_joints(), 0.05, np.zeros((1, sum(len(j.channels) for j in _skeleton_joints()))))
+    return Bvh(skeleton_joints(), 0.05, np.zeros((1, sum(len(j.channels) for j in skeleton_joints()))))
 
 
 def poses_of(bvh: Bvh) -> np.ndarray:

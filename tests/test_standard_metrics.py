@@ -216,10 +216,14 @@ def test_first_canonical_correlation():
 
 @pytest.fixture(scope="module")
 def tiny_corpus(tmp_path_factory):
+    """Corpus version 2's motion: with 16 training takes and a 300-step toy extractor, version 3's per-take
+    postures dominate the toy FGD and it no longer separates the true sampler from its block-shuffled copy
+    (54.16 against 53.67; docs/corpus.md), while version 2's near-still torso leaves the gestures to it."""
     from gesture_lit.data.synthetic import generate_corpus
 
     return generate_corpus(
         tmp_path_factory.mktemp("corpus") / "synthetic",
+        version=2,
         n_train=16,
         n_dev=1,
         n_test=8,
@@ -402,3 +406,82 @@ def test_the_scorer_reads_another_skeleton_by_its_map(tiny_corpus, tmp_path, cap
     status, error = run_score([*common, "skeleton=paper"], capsys)
     assert status == 2 and "Spine -> Spine (closest:" in error and "spine.001" in error, error
     assert not out.exists()
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Crafted files: one line naming the file, nothing allocated for what a header claims (issue 34, 9 and 13)
+
+
+def test_a_file_that_is_not_an_extractor_is_named_in_one_line_and_a_cached_one_is_trained_again(
+    motions, tmp_path
+):
+    """Issue 34, 9: a .pt holding a list, disallowed globals or an unknown settings key gave AttributeError,
+    UnpicklingError or TypeError, and the same file in the FGD cache crashed train.py and stayed."""
+    import argparse
+
+    settings = FgdSettings(**{**TINY_FGD, "steps": 5})
+    good = FgdExtractor.fit_cached(motions["train"], tmp_path / "made", settings)
+    entry = torch.load(tmp_path / "made" / f"{good.key}.pt", weights_only=True)
+    crafted = {
+        "a list": [1, 2, 3],
+        "other globals": {**entry, "settings": argparse.Namespace(window=34)},
+        "an unknown settings key": {**entry, "settings": {**entry["settings"], "bogus": 1}},
+        "other weights": {**entry, "n_values": 3},
+        "no key": {k: v for k, v in entry.items() if k != "key"},
+    }
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    cached = cache / f"{good.key}.pt"
+    for what, content in crafted.items():
+        torch.save(content, cached)
+        with pytest.raises(ValueError) as error:  # ExtractorError
+            FgdExtractor.load(cached)
+        message = str(error.value)
+        assert message.startswith(f"{cached}: ") and "\n" not in message, what
+        assert FgdExtractor.fit_cached(motions["train"], cache, settings).key == good.key
+        assert FgdExtractor.load(cached).key == good.key, what  # replaced by the extractor trained again
+
+
+def test_a_npy_header_is_checked_before_anything_is_allocated(tmp_path):
+    """Issue 34, 13: a 5 KB .npy whose header claims shape (10000000000, 33) asked for 1.2 TiB; and rough
+    edges: a complex array lost its imaginary part, a bool one was "a different joint set"."""
+    from gesture_lit.data.prepare import FeatureSettings
+    from gesture_lit.eval.score import ScoreError, read_motion
+
+    settings = FeatureSettings(fps=FPS, joints=tuple(UPPER_BODY_JOINTS))
+    huge = tmp_path / "huge.npy"
+    with open(huge, "wb") as handle:
+        header = {"descr": "<f8", "fortran_order": False, "shape": (10_000_000_000, 33)}
+        np.lib.format.write_array_header_1_0(handle, header)
+        handle.write(b"\0" * 5000)
+    with pytest.raises(
+        ScoreError, match=r"huge.npy: its header claims shape \(10000000000, 33\) \(2640000000000 "
+    ):
+        read_motion(huge, settings)
+    for name, array, what in (
+        ("complex.npy", np.zeros((40, 33), complex), "complex128 values, expected real numbers"),
+        ("bool.npy", np.zeros((40, 33), bool), "bool values, expected real numbers"),
+    ):
+        np.save(tmp_path / name, array)
+        with pytest.raises(ScoreError, match=f"{name}: an array of {what}"):
+            read_motion(tmp_path / name, settings)
+    np.save(tmp_path / "fine.npy", np.ones((40, 33), np.float32))
+    assert read_motion(tmp_path / "fine.npy", settings).shape == (40, 33)
+
+
+def test_a_bvh_whose_frame_time_gives_days_of_motion_is_refused_before_resampling(tmp_path, monkeypatch):
+    """Issue 34, 13: Frame Time 1e6 made the scorer allocate 7.45 GiB (resampled to 20 fps) before failing."""
+    import gesture_lit.eval.score as score
+    from gesture_lit.data.prepare import FeatureSettings
+
+    def no_resampling(*args, **kwargs):
+        raise AssertionError("resampled")
+
+    monkeypatch.setattr(score, "resample", no_resampling)
+    bvh = tmp_path / "slow.bvh"
+    bvh.write_text(
+        "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 3 Xposition Yposition Zposition\n\tEnd Site\n\t{\n"
+        "\t\tOFFSET 0 1 0\n\t}\n}\nMOTION\nFrames: 2\nFrame Time: 1e6\n0 0 0\n1 1 1\n"
+    )
+    with pytest.raises(score.ScoreError, match=r"slow.bvh: 2 frames at Frame Time 1e\+06 s last 278 hours"):
+        score.read_motion(bvh, FeatureSettings(fps=FPS, joints=("Hips",)))

@@ -28,6 +28,11 @@ def corpus(tmp_path_factory):
     return generate_corpus(tmp_path_factory.mktemp("synthetic") / "corpus", seed=3, **TINY)
 
 
+@pytest.fixture(scope="module")
+def corpus_v2(tmp_path_factory):
+    return generate_corpus(tmp_path_factory.mktemp("synthetic_v2") / "corpus", seed=3, version=2, **TINY)
+
+
 def plans(root):
     return [json.loads(p.read_text()) for p in sorted((root / "motion").glob("gesture*.json"))]
 
@@ -183,7 +188,9 @@ def test_bvh_rereads_with_the_upper_body_skeleton(corpus):
 # Gestures
 
 
-def test_classifier_recovers_the_drawn_modes(corpus):
+@pytest.mark.parametrize("version", [2, 3])
+def test_classifier_recovers_the_drawn_modes(corpus, corpus_v2, version):
+    corpus = {2: corpus_v2, 3: corpus}[version]
     correct = total = 0
     rest_windows = []
     for plan in plans(corpus):
@@ -196,8 +203,9 @@ def test_classifier_recovers_the_drawn_modes(corpus):
         total += len(drawn)
         pause_centres = [0.5 * (a[1] + b[0]) for a, b in zip(phrases[:-1], phrases[1:], strict=True)]
         rest_windows += classify_phrase_modes(positions, [(t - 0.05, t + 0.05) for t in pause_centres])
-    assert total >= 10 and correct >= 0.95 * total
-    assert rest_windows and set(rest_windows) == {"rest"}
+    assert total >= 10 and correct == total
+    if version == 2:  # version 2 rests in the middle of every pause; version 3 may hold or still retract
+        assert rest_windows and set(rest_windows) == {"rest"}
 
 
 def test_classifier_rejects_bad_input():
@@ -207,7 +215,8 @@ def test_classifier_rejects_bad_input():
         classify_phrase_modes(np.zeros((10, 2, 3)), [(0.0, 0.4)], joint_names=["LeftArm", "RightArm"])
 
 
-def test_gestures_are_multimodal_and_beats_follow_the_accents(corpus):
+def test_gestures_are_multimodal_and_version_2_beats_every_accent(corpus_v2):
+    corpus = corpus_v2
     drawn = [p["mode"] for plan in plans(corpus) for p in plan["phrases"]]
     assert len(set(drawn)) >= 3
     assert any("left" in m or "both" in m for m in drawn) and any("right" in m or "both" in m for m in drawn)
@@ -309,3 +318,71 @@ def test_the_voice_range_and_the_recording_level_change_the_speech_and_not_the_p
     assert (low / "motion" / "gesture20.bvh").read_bytes() == (high / "motion" / "gesture20.bvh").read_bytes()
     peak = [np.abs(read_wav(corpus / "speech" / "audio20.wav")[0]).max() for corpus in (low, high)]
     assert 0.4 < peak[0] / peak[1] < 0.6  # -6 dB: a factor 0.5 (the two voices' waveforms differ a little)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Version 3: a body that moves as captured speech does; version 2 kept
+
+
+def test_version_2_is_kept_beside_version_3(corpus, corpus_v2):
+    for v3, v2 in zip(plans(corpus), plans(corpus_v2), strict=True):
+        assert v3["generator_version"] == 3 and "generator_version" not in v2 and "motion_draws" not in v2
+        assert v3["phrases"][0]["syllables"] == v2["phrases"][0]["syllables"]  # the same speech plan
+    spine = {v: load_bvh(c / "motion" / "gesture20.bvh").joints[1] for v, c in ((2, corpus_v2), (3, corpus))}
+    assert spine[2].name == spine[3].name == "Spine"
+    np.testing.assert_array_equal(spine[2].offset, [0.0, 8.0, 0.0])
+    assert spine[3].offset[2] < 0  # version 3's lumbar joint sits behind the hips' centre
+    assert json.loads((corpus_v2 / "corpus.json").read_text())["parameters"]["generator_version"] == 2
+    with pytest.raises(ValueError, match="version"):
+        generate_corpus(corpus_v2.parent / "bad", version=4, **TINY)
+
+
+def test_version_3_true_sampler_is_the_files_own_sampler(corpus, tmp_path):
+    all_plans = plans(corpus)
+    for plan in all_plans[:3]:
+        bvh, modes = sample_motion(plan, plan["seed"])
+        save_bvh(tmp_path / "again.bvh", bvh)
+        assert (tmp_path / "again.bvh").read_bytes() == (
+            corpus / "motion" / f"gesture{plan['id']}.bvh"
+        ).read_bytes()
+    # Every draw is in the plan: one beat entry per accent of a gesturing phrase, the units of each hand.
+    draws = [plan["motion_draws"] for plan in all_plans]
+    n_accents = sum(
+        len([s for s in p["syllables"] if s["accented"]]) for plan in all_plans for p in plan["phrases"]
+    )
+    assert sum(len(d["beats"]) for d in draws) == n_accents
+    beats = [b["beat"] for d in draws for b in d["beats"]]
+    assert any(beats) and not all(beats)  # an accent may get no beat
+    units = [u for d in draws for side in ("left", "right") for u in d["units"][side]]
+    assert any(u["holds"] for u in units)  # a hand held through a pause
+    assert any(u["prep_start_s"] < all_plans[0]["duration_s"] for u in units)
+    # Fresh seeds: other modes and draws, and the mode rule reads every sampled phrase's mode.
+    plan = max(all_plans, key=lambda p: len(p["phrases"]))
+    found_modes = set()
+    for seed in range(6):
+        bvh, modes = sample_motion(plan, seed, fps=20.0)
+        assert classify_phrase_modes(upper_body_at_20fps(bvh), phrase_intervals(plan)) == modes
+        found_modes.add(tuple(modes))
+    assert len(found_modes) > 1
+
+
+@pytest.mark.slow
+def test_version_3_moves_like_captured_speech(tmp_path):
+    """Issue 33's realism figures on a 30-utterance version-3 corpus, through the real pipeline."""
+    from gesture_lit.data.corpus import TakeuchiCorpus
+    from gesture_lit.data.prepare import FeatureSettings, extract_utterance
+    from gesture_lit.data.realism import REAL_SPEECH_DISPLACEMENT_CM, corpus_realism
+
+    root = generate_corpus(tmp_path / "v3", n_train=30, n_dev=1, n_test=1, seed=1, progress=False)
+    settings = FeatureSettings(joints=tuple(UPPER_BODY_JOINTS))
+    arrays = [extract_utterance(u, settings) for u in TakeuchiCorpus(root).splits().train]
+    figures = corpus_realism(
+        [a["speech"] for a in arrays], [a["motion"] for a in arrays], 20.0, UPPER_BODY_JOINTS
+    )
+    for joint, real in REAL_SPEECH_DISPLACEMENT_CM.items():
+        assert 0.5 * real <= figures["displacement_cm"][joint] <= 2.0 * real, (
+            joint,
+            figures["displacement_cm"],
+        )
+    assert figures["smallest_range"]["cm"] >= 0.5, figures["smallest_range"]
+    assert 1.2 <= figures["wrist_speed_ratio"] <= 3.0, figures

@@ -3,12 +3,11 @@
 import csv
 import importlib.util
 import json
-import os
 import subprocess
 import sys
 
 import pytest
-from conftest import REPO_ROOT
+from conftest import REPO_ROOT, run_table1_script
 
 from gesture_lit.eval import table
 from gesture_lit.eval.table import (
@@ -386,23 +385,11 @@ def test_sweep_script_fails_when_a_sweep_cannot_run(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_sweep_script_end_to_end_on_the_tiny_preset(tmp_path):
-    """Every real sweep, one seed (11 tiny jobs): every paper and ablation row scored, the proposed jobs reuse
-    one model."""
-    out = tmp_path / "out"
-    command = [
-        sys.executable,
-        str(REPO_ROOT / "sweeps" / "table1.py"),
-        "--out",
-        str(out),
-        "experiment=tiny",
-        "seed=0",
-        f"paths.log_dir={tmp_path / 'logs'}",
-        f"paths.cache_dir={tmp_path / 'cache'}",
-    ]
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert "total wall time" in result.stdout
+    """The README's command, `python sweeps/table1.py hydra/launcher=joblib hydra.launcher.n_jobs=2 seed=0
+    experiment=tiny`, on a fresh cache (two jobs build the tiny corpus at once): every real sweep, one seed (11
+    tiny jobs, two at a time), every paper and ablation row scored, the proposed jobs reuse one model."""
+    arguments = ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "seed=0", "experiment=tiny"]
+    out = run_table1_script(arguments, tmp_path)
     with open(out / "table1.csv", newline="") as f:
         records = list(csv.DictReader(f))
     ablations = [
@@ -412,7 +399,9 @@ def test_sweep_script_end_to_end_on_the_tiny_preset(tmp_path):
     ]
     assert [r["row"] for r in records] == ROW_ORDER + ablations
     for record in records:
-        assert record["status"].startswith(("ok", "failed")), record  # a real score or a diagnosed failure
+        # a real score or a diagnosed failure (a tiny GAN may collapse), never a crash
+        assert record["status"].startswith(("ok", "failed")), record
+        assert "Error" not in record["status"], record
     assert all(float(r["kde_mean"]) < 0 for r in records if r["status"] == "ok")
     proposed = [json.loads(p.read_text()) for p in sorted((out / "proposed").glob("*/metrics.json"))]
     assert len(proposed) == 5

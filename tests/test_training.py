@@ -24,12 +24,15 @@ def test_each_model_config_trains_and_writes_metrics(model, tmp_path, shared_cac
     assert events
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    tags = set()
+    tags, scalars = set(), set()
     for event_file in events:
         accumulator = EventAccumulator(str(event_file))
         accumulator.Reload()
         tags |= set(accumulator.Tags()["images"])
+        scalars |= set(accumulator.Tags()["scalars"])
     assert {"test/generated_vs_real", "test/speed_wrists"} <= tags
+    if model != "baseline":  # what D says of training real, dev real and dev fake poses at each validation
+        assert {"val/d_real_train", "val/d_real_dev", "val/d_fake_dev"} <= scalars
     checkpoint = torch.load(tmp_path / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
     assert checkpoint["config"]["model"]["_target_"] == cfg.model._target_
     assert "GestureDataModule" in checkpoint and "scalers" in checkpoint["GestureDataModule"]
@@ -55,7 +58,13 @@ def test_each_model_config_trains_and_writes_metrics(model, tmp_path, shared_cac
     assert standard["fgd_extractor"] == written["fgd_extractor"]["key"]
     assert written["ground_truth"]["gesture_metrics"]["fgd"] == pytest.approx(0.0, abs=1e-6)
     assert "fgd" in references["true_sampler"]["gesture_metrics"]
-    assert {"fgd", "fgd_raw", "bc"} <= set(written["dev_last"])  # logged at validation (TensorBoard val/)
+    # the timing score beside BC, for the model, the references and the ground truth (gesture_lit.eval.synchrony)
+    assert {"bc", "timing", "timing_gain", "timing_accents"} <= set(standard)
+    assert all("timing" in references[r]["gesture_metrics"] for r in references)
+    assert "timing" in written["ground_truth"]["gesture_metrics"]
+    assert {"fgd", "fgd_raw", "bc", "timing"} <= set(
+        written["dev_last"]
+    )  # logged at validation (TensorBoard val/)
     if model == "baseline":
         assert written["test"]["noise_spread"] == 0.0
         assert motion["diversity"] == 0.0
@@ -325,3 +334,81 @@ def test_reference_scores_are_kept_per_data_and_settings_and_read_back(tmp_path,
     # no cache folder: always scored
     evaluate.cached_reference_scores(None, datamodule, "test", [0, 1], 0.5)
     assert len(computed) == 5
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", ["unrolled_cgan", "baseline"])
+def test_tensorboard_counts_iterations_and_the_bar_shows_the_run(model, tmp_path, shared_cache, capsys):
+    """Every scalar at its iteration of Algorithm 1 (a validation after iteration i at i), once: no Lightning
+    `epoch` scalar, no `_step` / `_epoch` copies; the progress bar counts the run's iterations, not an epoch's,
+    and shows the latest dev KDE."""
+    from gesture_lit.eval.curves import read_scalars
+
+    overrides = [
+        f"model={model}",
+        "experiment=tiny",
+        "trainer.max_steps=6",
+        "trainer.enable_progress_bar=true",
+    ]
+    metrics = train(compose_config(overrides, tmp_path, shared_cache))
+    scalars = read_scalars(tmp_path)
+    tags = {tag for tag in scalars if not tag.startswith("hparam/")}
+    assert "epoch" not in tags and not [t for t in tags if t.endswith(("_step", "_epoch"))], sorted(tags)
+    assert scalars["val/kde"][0].tolist() == [2, 4, 6]  # val_check_interval 2
+    assert scalars["val/kde"][1][-1] == pytest.approx(metrics["dev_last"]["kde"], rel=1e-5)
+    train_tags = [t for t in tags if t.startswith("train/")]
+    if model == "baseline":  # autoencoder_iterations 2, then the speech encoder
+        assert scalars["train/ae_loss"][0].tolist() == [1, 2]
+        assert scalars["train/speech_loss"][0].tolist() == [3, 4, 5, 6]
+    else:
+        assert {"train/d_real", "train/d_fake", "train/g_loss"} <= set(train_tags)
+        assert all(scalars[t][0].tolist() == [1, 2, 3, 4, 5, 6] for t in train_tags)
+        assert metrics["train"]["d_real"] == pytest.approx(np.mean(scalars["train/d_real"][1][-2:]), rel=1e-4)
+    bar = capsys.readouterr().out.replace("\r", "\n")
+    assert "iteration: 100%" in bar and "6/6" in bar and "dev KDE=" in bar
+    assert "Epoch" not in bar
+
+
+def test_a_references_cache_entry_that_is_not_scores_is_reported_and_scored_again(
+    tmp_path, shared_cache, monkeypatch, caplog
+):
+    """Issue 34, 8: garbage in .cache/references/<key>.json went into metrics.json with status ok (and the
+    table then reported the rows as missing)."""
+    from conftest import compose_config
+
+    import gesture_lit.eval.evaluate as evaluate
+    from gesture_lit.training import build_datamodule
+
+    datamodule = build_datamodule(
+        compose_config(["experiment=tiny", "data.progress=false"], tmp_path, shared_cache)
+    )
+    cache = tmp_path / "references"
+    good = evaluate.cached_reference_scores(cache, datamodule, "test", [0, 1], 0.5)
+    entry = cache / f"{evaluate.references_key(datamodule, 'test', [0, 1], 0.5)}.json"
+    mismatched = good["mismatched_real_motion"]
+    computed = []
+    monkeypatch.setattr(evaluate, "reference_scores", lambda *a, **k: computed.append(1) or good)
+    bad_entries = [
+        {"mismatched_real_motion": "garbage"},
+        {"mismatched_real_motion": {"kde_mean": "high"}},
+        {"mismatched_real_motion": {**mismatched, "kde_mean": float("nan")}},
+        {"mismatched_real_motion": {**mismatched, "kde_per_seed": [1.0]}},  # not 2 seeds
+        {"mismatched_real_motion": {**mismatched, "split": "dev"}},
+        {"mismatched_real_motion": {**mismatched, "kde_fixed_bandwidth": None}},
+        {"mismatched_real_motion": mismatched, "true_sampler": 7},
+        {"mismatched_real_motion": mismatched, "a row": {}},
+        [1, 2],
+    ]
+    for bad in bad_entries:
+        entry.write_text(json.dumps(bad))
+        caplog.clear()
+        with caplog.at_level("WARNING", logger="gesture_lit.eval.evaluate"):
+            assert evaluate.cached_reference_scores(cache, datamodule, "test", [0, 1], 0.5) == good, bad
+        (line,) = [r.getMessage() for r in caplog.records]
+        assert f"references cache: ignoring bad entry {entry}" in line and "scoring again" in line
+        assert json.loads(entry.read_text()) == good
+    assert len(computed) == len(bad_entries)
+    assert (
+        evaluate.cached_reference_scores(cache, datamodule, "test", [0, 1], 0.5) == good
+    )  # a good one: read
+    assert len(computed) == len(bad_entries)

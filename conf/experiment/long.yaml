@@ -1,7 +1,6 @@
 # @package _global_
 # Learning curves: the quick preset (every setting of it) run on to 1,200 iterations, validating on dev every
-# 100. About 35 min for the unrolled CGAN on one core of 2 (two runs side by side), less for the CGAN and the
-# baseline. docs/results/learning_curves.png comes from three such runs (README, "Learning curves"):
+# 100. docs/results/learning_curves.png comes from three such runs (docs/results.md, "Learning curves"):
 #   python train.py -m experiment=long model=baseline,cgan,unrolled_cgan hydra/launcher=joblib \
 #       hydra.launcher.n_jobs=2
 #   python -m gesture_lit.eval.curves <the three run folders> --out docs/results/learning_curves.png

@@ -40,3 +40,7 @@ help:
 # Python's logging is left as it is (warnings on stderr); Hydra configures no handlers for the job.
 job_logging:
   root: null
+# A run or sweep folder below a regular file (paths.log_dir=<a file>): one line, exit status 2 (naming.py).
+callbacks:
+  output_folder:
+    _target_: gesture_lit.naming.OutputFolderCheck

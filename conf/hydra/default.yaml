@@ -15,3 +15,7 @@ job:
       item_sep: ","
       # values that are paths say nothing about the run (safe_dirname keeps any others in one folder)
       exclude_keys: [data.corpus.root, paths.root_dir, paths.log_dir, paths.cache_dir, resume, ckpt_path]
+# A run or sweep folder below a regular file (paths.log_dir=<a file>): one line, exit status 2 (naming.py).
+callbacks:
+  output_folder:
+    _target_: gesture_lit.naming.OutputFolderCheck

@@ -12,14 +12,18 @@ Conventions (they match the reference positions in ``../shared/data/real``):
 Positions are in file units (centimetres, inches, metres: whatever the file uses).
 """
 
+import logging
 import os
 import re
 import uuid
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+log = logging.getLogger(__name__)
 
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
 ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
@@ -153,12 +157,19 @@ def read_frame_rate(path) -> float:
 
 
 def load_bvh(path) -> Bvh:
-    """Read a BVH file. Malformed input raises ValueError naming the file and the line or frame."""
+    """Read a BVH file. Malformed input raises ValueError naming the file and the line or frame; node names
+    that appear more than once are logged as a warning naming them (the first of each is the one `Bvh.index`
+    finds)."""
     path = str(path)
     with open(path, encoding="utf-8-sig", errors="replace") as f:
         text = f.read()
     lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
     joints, motion_line = _parse_hierarchy(lines, path)
+    repeated = sorted(name for name, count in Counter(joint.name for joint in joints).items() if count > 1)
+    if repeated:
+        log.warning(
+            "%s: node names used more than once: %s (the first of each is used)", path, ", ".join(repeated)
+        )
     n_channels = sum(len(j.channels) for j in joints)
     frame_time, motion = _parse_motion(lines, motion_line, n_channels, path)
     return Bvh(joints, frame_time, motion, path=path)

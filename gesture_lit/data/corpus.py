@@ -6,7 +6,7 @@ A corpus only lists files; extracting features from them is `gesture_lit.data.pr
   train = ids 20 to 1091, test = even ids 1092 to 1182, dev = odd ids 1093 to 1181.
 - `FolderCorpus`: any folder of paired `<name>.wav` + `<name>.bvh` (searched recursively, or in the named
   speech and motion subfolders), split by list files or by a seeded ratio; the public corpora's layouts are
-  options of it (conf/data/genea.yaml, beat.yaml, zeggs.yaml), each with its motion frame rate checked.
+  options of it (conf/data/genea2020.yaml, genea2022.yaml, beat.yaml, zeggs.yaml), each with its motion frame rate checked.
 - `SyntheticCorpus`: the embedded default; generated on first use in the Takeuchi layout, then read as one.
 """
 
@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gesture_lit.atomic import file_lock
 from gesture_lit.data.bvh import read_frame_rate
 
 log = logging.getLogger(__name__)
@@ -227,7 +228,7 @@ class SyntheticCorpus:
     def __init__(
         self,
         root: str | Path,
-        n_train: int = 128,
+        n_train: int = 1000,
         n_dev: int = 45,
         n_test: int = 46,
         seed: int = 0,
@@ -238,6 +239,8 @@ class SyntheticCorpus:
         mode_probs: dict[str, float] | None = None,
         f0_base_range_hz: tuple[float, float] = (85.0, 230.0),
         gain_range_db: tuple[float, float] = (-6.0, 3.0),
+        version: int = 3,
+        duration_distribution: str = "uniform",
     ):
         self.options = dict(
             n_train=n_train,
@@ -252,13 +255,22 @@ class SyntheticCorpus:
             f0_base_range_hz=[float(v) for v in f0_base_range_hz],
             gain_range_db=[float(v) for v in gain_range_db],
         )
+        if int(version) != 2:  # version 2's options keep their old form, and so its folder name
+            self.options.update(version=int(version), duration_distribution=str(duration_distribution))
+        elif duration_distribution != "uniform":
+            raise ValueError(
+                f"duration_distribution={duration_distribution!r} needs version 3 (version 2: uniform)"
+            )
         digest = hashlib.sha256(json.dumps(self.options, sort_keys=True).encode()).hexdigest()[:12]
         self.root = Path(root).expanduser() / f"seed{seed}-{digest}"
 
     def splits(self) -> CorpusSplits:
         from gesture_lit.data.synthetic import generate_corpus
 
-        generate_corpus(self.root, **self.options)
+        # Parallel sweep jobs on a fresh cache would each build the corpus and move their copy over another's
+        # while that one reads it; under the lock the first builds it and the others find it complete.
+        with file_lock(self.root.parent / f"{self.root.name}.lock"):
+            generate_corpus(self.root, **{"version": 2, **self.options})  # no version: 2
         return TakeuchiCorpus(self.root).splits()
 
     def plan_path(self, utterance: Utterance) -> Path:

@@ -48,6 +48,12 @@ def true_mode_distribution(mode_probs: dict[str, float] | None = None) -> dict[s
     return {mode: float(p) for mode, p in zip(MODES, probs / probs.sum(), strict=True)}
 
 
+def hands_of(mode: str) -> tuple[bool, bool]:
+    """(left active, right active) of a mode in `MODES`, e.g. "both_low" -> (True, True)."""
+    side = mode.split("_")[0]
+    return side in ("left", "both"), side in ("right", "both")
+
+
 def phrase_intervals(plan: dict) -> list[tuple[float, float]]:
     """(start_s, end_s) of each phrase of a plan."""
     return [(p["start_s"], p["end_s"]) for p in plan["phrases"]]

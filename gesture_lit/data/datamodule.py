@@ -48,6 +48,8 @@ class MinMaxScaler:
     `shared_range=True` centres every dimension the same way but divides all of them by the largest
     half-range, so the widest dimension spans [-1, 1] and the others keep their relative size (a joint that
     barely moves stays nearly still instead of being blown up to the full range).
+    `range_floor` (data units, e.g. cm; 0: none, the paper's) is the smallest range a dimension is scaled by:
+    a coordinate that moves less keeps its true size inside [-1, 1] instead of being stretched over it.
     """
 
     def __init__(
@@ -55,10 +57,12 @@ class MinMaxScaler:
         data_min: np.ndarray | None = None,
         data_max: np.ndarray | None = None,
         shared_range: bool = False,
+        range_floor: float = 0.0,
     ):
         self.data_min = None if data_min is None else np.asarray(data_min, dtype=np.float64)
         self.data_max = None if data_max is None else np.asarray(data_max, dtype=np.float64)
         self.shared_range = shared_range
+        self.range_floor = float(range_floor)
 
     def fit(self, frames: np.ndarray) -> MinMaxScaler:
         """frames: (N, D)."""
@@ -69,7 +73,7 @@ class MinMaxScaler:
     def centre_and_half(self) -> tuple[np.ndarray, np.ndarray]:
         if self.data_min is None:
             raise RuntimeError("MinMaxScaler used before fit")
-        half = (self.data_max - self.data_min) / 2
+        half = np.maximum((self.data_max - self.data_min) / 2, self.range_floor / 2)
         if self.shared_range:
             half = np.full_like(half, half.max())
         return (self.data_min + self.data_max) / 2, np.where(half > 1e-12, half, 1.0)
@@ -97,12 +101,16 @@ class MinMaxScaler:
             "data_min": self.data_min.tolist(),
             "data_max": self.data_max.tolist(),
             "shared_range": self.shared_range,
+            "range_floor": self.range_floor,
         }
 
     @classmethod
     def from_state_dict(cls, state: dict) -> MinMaxScaler:
         return cls(
-            np.asarray(state["data_min"]), np.asarray(state["data_max"]), state.get("shared_range", False)
+            np.asarray(state["data_min"]),
+            np.asarray(state["data_max"]),
+            state.get("shared_range", False),
+            state.get("range_floor", 0.0),
         )
 
 
@@ -213,6 +221,8 @@ class GestureDataModule(L.LightningDataModule):
         seed: seed of the training batch sampler.
         motion_scaling: "per_dimension" (the paper: every pose value min-max scaled to (-1, 1) on its own) or
             "shared_range" (one common scale for all pose values; see `MinMaxScaler`).
+        motion_range_floor: None (the paper) or the smallest range (cm, the motion's file units) a pose value
+            is scaled by (`MinMaxScaler.range_floor`): a near-constant coordinate is not stretched.
         progress: show a progress bar while extracting features.
     """
 
@@ -242,6 +252,7 @@ class GestureDataModule(L.LightningDataModule):
         num_workers: int = 0,
         seed: int = 0,
         motion_scaling: str = "per_dimension",
+        motion_range_floor: float | None = None,
         progress: bool = True,
     ):
         super().__init__()
@@ -249,7 +260,14 @@ class GestureDataModule(L.LightningDataModule):
             raise ValueError(
                 f"data.motion_scaling must be per_dimension or shared_range, got {motion_scaling!r}"
             )
+        if motion_range_floor is not None and not (
+            isinstance(motion_range_floor, (int, float)) and 0 <= motion_range_floor < float("inf")
+        ):
+            raise ValueError(
+                f"data.motion_range_floor must be null or a number >= 0 (cm), got {motion_range_floor!r}"
+            )
         self.motion_scaling = motion_scaling
+        self.motion_range_floor = float(motion_range_floor or 0.0)
         self.corpus = corpus
         self.cache = FeatureCache(cache_dir)
         # The map to check on the first training BVH (`_choose_joints`); None where `joints` names the nodes.
@@ -400,9 +418,10 @@ class GestureDataModule(L.LightningDataModule):
         if not self.scalers:
             train = self.features["train"]
             self.scalers = {
-                key: MinMaxScaler(shared_range=key == "motion" and self.motion_scaling == "shared_range").fit(
-                    np.concatenate([item[key] for item in train])
-                )
+                key: MinMaxScaler(
+                    shared_range=key == "motion" and self.motion_scaling == "shared_range",
+                    range_floor=self.motion_range_floor if key == "motion" else 0.0,
+                ).fit(np.concatenate([item[key] for item in train]))
                 for key in ARRAY_KEYS
             }
         if self.skeleton is None:

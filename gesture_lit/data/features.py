@@ -18,6 +18,7 @@ from __future__ import annotations
 import logging
 import math
 import numbers
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -53,17 +54,25 @@ def load_sound(wav_path: str | Path, min_duration_s: float = 0.1) -> parselmouth
     number of channels (averaged to mono, as Praat's "Convert to mono" does).
 
     Raises:
-        AudioError (naming the file): missing file, not readable as audio, no samples, shorter than
-        min_duration_s seconds, non-finite samples, or digital silence (all |sample| < 1e-6 after mixing).
+        AudioError (naming the file): missing file, not readable as audio, truncated (its header claims more
+        samples than it holds), no samples, shorter than min_duration_s seconds, non-finite samples, or
+        digital silence (all |sample| < 1e-6 after mixing). Praat's other warnings are logged, naming the file.
     """
     path = Path(wav_path)
     if not path.is_file():
         raise AudioError(f"{path}: audio file not found")
     try:
-        sound = parselmouth.Sound(str(path))
+        with warnings.catch_warnings(record=True) as praat_warnings:
+            warnings.simplefilter("always", parselmouth.PraatWarning)
+            sound = parselmouth.Sound(str(path))
     except parselmouth.PraatError as error:
         reason = str(error).strip().splitlines()[0] if str(error).strip() else "unknown error"
         raise AudioError(f"{path}: cannot read as audio ({reason})") from error
+    for warning in praat_warnings:  # Praat's own do not name the file
+        message = " ".join(str(warning.message).split())
+        if message.startswith("File too small"):  # Praat would read the missing end as silence
+            raise AudioError(f"{path}: truncated: its header claims more samples than it holds ({message})")
+        log.warning("%s: %s", path, message)
 
     samples = sound.values  # (channels, n_samples)
     if samples.size == 0:
@@ -177,8 +186,14 @@ def prosody_from_sound(sound: parselmouth.Sound, fps: float = 20.0, name: str | 
     if len(times) // group == 0:
         raise AudioError(f"{name}: audio too short ({sound.duration:.4f} s) for one frame at {fps} fps")
 
-    pitch = sound.to_pitch(time_step=PROSODY_STEP_S)
-    intensity = sound.to_intensity(time_step=PROSODY_STEP_S)
+    try:
+        pitch = sound.to_pitch(time_step=PROSODY_STEP_S)
+        intensity = sound.to_intensity(time_step=PROSODY_STEP_S)
+    except parselmouth.PraatError as error:  # e.g. 100 Hz audio: "Analysis window too short"
+        reason = str(error).strip().splitlines()[0] if str(error).strip() else "unknown error"
+        raise AudioError(
+            f"{name}: Praat cannot analyse its pitch and intensity at {sound.sampling_frequency:g} Hz ({reason})"
+        ) from None
     # One Python call per 5 ms (120,000 for 10 minutes) takes well under a second, so Praat's own
     # interpolation is used rather than a re-implementation.
     f0_hz = np.nan_to_num(np.array([pitch.get_value_at_time(t) for t in times]), nan=0.0)

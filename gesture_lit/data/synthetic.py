@@ -18,7 +18,7 @@ declines over each phrase from a speaker's base of 85 to 230 Hz (low male to hig
 syllable in four is *accented*: louder and with an f0 rise of 30 to 50 % peaking at the centre of its vowel
 (the syllable's ``nucleus_s``). Each file is recorded at its own level (a gain of -6 to +3 dB), as real
 recordings are. The voice range and the level spread are wide enough that the prosody of the shipped real
-speech (CMU ARCTIC) lies inside the training split's range (README, "Speech the model has not seen").
+speech (CMU ARCTIC) lies inside the training split's range (docs/corpus.md, "Speech the model has not seen").
 
 Motion. For each phrase a gesture *mode* is drawn (`MODES`, probabilities `mode_probs`): which hand(s) gesture
 and at which height. The active hand(s) rise from rest (arms hanging) into gesture space during the pause
@@ -45,12 +45,25 @@ import numpy as np
 from scipy.signal.windows import tukey
 from tqdm.auto import tqdm
 
-from gesture_lit.data.bvh import Bvh, BvhJoint, save_bvh
-from gesture_lit.data.corpus_truth import MODES, true_mode_distribution
+from gesture_lit.data.bvh import Bvh, save_bvh
+from gesture_lit.data.corpus_truth import MODES, hands_of, true_mode_distribution
+from gesture_lit.data.synthetic_skeleton import HIPS_HEIGHT, SKELETON, skeleton_joints
+from gesture_lit.data.synthetic_v3 import sample_motion_v3
 
-# Bump when the generated content changes: corpora made by an older version are then regenerated.
+# The generator's versions: a corpus made by another version (or with other parameters) is regenerated.
 # 2: voices 85-230 Hz (was 110-140), f0 limits 75-500 Hz (was 90-250), a recording gain per file.
-GENERATOR_VERSION = 2
+# 3: the motion of `gesture_lit.data.synthetic_v3` (a moving torso, gestures loosely tied to speech, jitter);
+#    version 2's speech plan for the same seed and id, with a voiced murmur through each phrase
+#    (`CONNECTED_SPEECH_LEVEL`). Version 2 stays available (`version=2`).
+GENERATOR_VERSION = 3
+VERSIONS = (2, 3)
+
+# Utterance durations: "uniform" in [min_duration_s, max_duration_s]; "paper": a gamma distribution with the
+# paper corpus's mean (298 min over 1,049 sentences: 17 s) and a spread of 8 s, redrawn until it falls in
+# [min_duration_s, max_duration_s] (use it with a wider range, e.g. 4 to 45 s). Version 3 only.
+DURATION_DISTRIBUTIONS = ("uniform", "paper")
+PAPER_DURATION_MEAN_S = 17.0
+PAPER_DURATION_SD_S = 8.0
 
 # The paper's id ranges (train 20..1091, test even 1092..1182, dev odd 1093..1181).
 FIRST_ID = {"train": 20, "test": 1092, "dev": 1093}
@@ -67,6 +80,8 @@ MAX_GAIN_DB = 3.0  # a louder recording level could clip (the loudest vowel peak
 SYLLABLE_RATE_RANGE = (3.0, 6.0)  # syllables per second
 N_HARMONICS = 12
 BACKGROUND_NOISE = 2e-4  # sd of the noise floor, full scale = 1
+# Version 3: amplitude of the voiced murmur through each phrase (an unaccented vowel peaks at 0.2-0.3).
+CONNECTED_SPEECH_LEVEL = 0.06
 
 # Motion: arm poses as (abduction, shoulder flexion, elbow flexion, clavicle raise), degrees.
 REST_POSE = np.array([6.0, 0.0, 8.0, 0.0])
@@ -76,36 +91,6 @@ BEAT_SD_S = 0.07
 BEAT_ELBOW_DEG = 20.0  # elbow flexion added by a beat of loudness 1
 BEAT_SHOULDER_DEG = 6.0
 HEAD_NOD_DEG = 3.0
-HIPS_HEIGHT = 95.0
-
-# The skeleton, in file order: (name, parent, offset in cm, rotation order); parent None = root; an order of
-# None = End Site. Facing +z, y up, the character's left at +x. Rotation orders are mixed on purpose.
-SKELETON = [
-    ("Hips", None, (0.0, HIPS_HEIGHT, 0.0), "ZXY"),
-    ("Spine", "Hips", (0.0, 8.0, 0.0), "ZXY"),
-    ("Spine1", "Spine", (0.0, 16.0, 0.0), "ZYX"),
-    ("Neck", "Spine1", (0.0, 22.0, 0.0), "ZXY"),
-    ("Head", "Neck", (0.0, 9.0, 1.0), "ZXY"),
-    ("Head_End", "Head", (0.0, 17.0, 2.0), None),
-    ("LeftShoulder", "Spine1", (3.0, 18.0, 0.0), "ZXY"),
-    ("LeftArm", "LeftShoulder", (15.0, 0.0, 0.0), "ZYX"),
-    ("LeftForeArm", "LeftArm", (28.0, 0.0, 0.0), "YXZ"),
-    ("LeftHand", "LeftForeArm", (25.0, 0.0, 0.0), "ZXY"),
-    ("LeftHand_End", "LeftHand", (9.0, 0.0, 0.0), None),
-    ("RightShoulder", "Spine1", (-3.0, 18.0, 0.0), "ZYX"),
-    ("RightArm", "RightShoulder", (-15.0, 0.0, 0.0), "ZXY"),
-    ("RightForeArm", "RightArm", (-28.0, 0.0, 0.0), "ZYX"),
-    ("RightHand", "RightForeArm", (-25.0, 0.0, 0.0), "YXZ"),
-    ("RightHand_End", "RightHand", (-9.0, 0.0, 0.0), None),
-    ("LeftUpLeg", "Hips", (9.0, -4.0, 0.0), "ZXY"),
-    ("LeftLeg", "LeftUpLeg", (0.0, -42.0, 0.0), "ZXY"),
-    ("LeftFoot", "LeftLeg", (0.0, -40.0, 0.0), "ZXY"),
-    ("LeftFoot_End", "LeftFoot", (0.0, -7.0, 13.0), None),
-    ("RightUpLeg", "Hips", (-9.0, -4.0, 0.0), "ZXY"),
-    ("RightLeg", "RightUpLeg", (0.0, -42.0, 0.0), "ZXY"),
-    ("RightFoot", "RightLeg", (0.0, -40.0, 0.0), "ZXY"),
-    ("RightFoot_End", "RightFoot", (0.0, -7.0, 13.0), None),
-]
 
 # Idle sway amplitudes (degrees, or cm for positions) per (joint, channel).
 IDLE_SWAY = {
@@ -212,13 +197,23 @@ def _f0_contour(plan: dict, t: np.ndarray) -> np.ndarray:
     return np.clip(f0, *F0_LIMITS_HZ)
 
 
-def _synthesize_speech(plan: dict, sample_rate: int, rng: np.random.Generator) -> np.ndarray:
-    """The waveform of a plan: (n_samples,) int16."""
+def _synthesize_speech(
+    plan: dict, sample_rate: int, rng: np.random.Generator, connected_level: float = 0.0
+) -> np.ndarray:
+    """The waveform of a plan: (n_samples,) int16. connected_level > 0 (version 3: `CONNECTED_SPEECH_LEVEL`)
+    adds a quiet voiced murmur of that amplitude (full scale = 1) through each phrase, so that, as in connected
+    speech, the level between syllables stays well above the pauses; it draws no random numbers."""
     n_samples = int(round(plan["duration_s"] * sample_rate))
     t = np.arange(n_samples) / sample_rate
     phase = 2.0 * np.pi * np.cumsum(_f0_contour(plan, t)) / sample_rate
     signal = rng.normal(0.0, BACKGROUND_NOISE, n_samples)
     harmonics = np.arange(1, N_HARMONICS + 1)[:, None]
+    if connected_level > 0:
+        amplitudes = harmonics[:, 0] ** -1.3
+        for phrase in plan["phrases"]:
+            i0, i1 = int(phrase["start_s"] * sample_rate), int(phrase["end_s"] * sample_rate)
+            murmur = (amplitudes / amplitudes.sum()) @ np.sin(harmonics * phase[i0:i1])
+            signal[i0:i1] += connected_level * tukey(i1 - i0, 0.1) * murmur
     for phrase in plan["phrases"]:
         for s in phrase["syllables"]:
             i0, i1 = int(s["onset_s"] * sample_rate), int(s["end_s"] * sample_rate)
@@ -264,31 +259,6 @@ def _ease_keyframes(t: np.ndarray, key_times: np.ndarray, key_values: np.ndarray
     return key_values[k] + w * (key_values[k + 1] - key_values[k])
 
 
-def _hands_of(mode: str) -> tuple[bool, bool]:
-    side = mode.split("_")[0]
-    return side in ("left", "both"), side in ("right", "both")
-
-
-def _skeleton_joints() -> list[BvhJoint]:
-    index = {}
-    joints = []
-    for name, parent, offset, order in SKELETON:
-        channels = [] if order is None else [f"{axis}rotation" for axis in order]
-        if parent is None:
-            channels = ["Xposition", "Yposition", "Zposition"] + channels
-        index[name] = len(joints)
-        joints.append(
-            BvhJoint(
-                name,
-                -1 if parent is None else index[parent],
-                np.array(offset, dtype=np.float64),
-                channels,
-                end_site=order is None,
-            )
-        )
-    return joints
-
-
 def sample_motion(plan: dict, seed: int, fps: float | None = None) -> tuple[Bvh, list[str]]:
     """Draw a motion for the speech of `plan`: fresh modes per phrase and fresh idle sway.
 
@@ -296,8 +266,15 @@ def sample_motion(plan: dict, seed: int, fps: float | None = None) -> tuple[Bvh,
         syllables with nucleus_s, accented, loudness), and optionally bvh_fps and mode_probs.
     seed: any int; sample_motion(plan, plan["seed"]) reproduces the corpus file's motion exactly.
     fps: frame rate of the returned motion; default plan["bvh_fps"].
+    The plan's ``generator_version`` (absent: 2) chooses the motion model: version 3's is
+    `gesture_lit.data.synthetic_v3.sample_motion_v3`, version 2's is below.
     Returns the Bvh (in memory, path None; round(duration_s * fps) frames) and the mode of each phrase.
     """
+    return _sample_motion(plan, seed, fps)[:2]
+
+
+def _sample_motion(plan: dict, seed: int, fps: float | None = None) -> tuple[Bvh, list[str], dict | None]:
+    """`sample_motion`, with the draws of a version-3 motion (None for version 2)."""
     try:
         duration = float(plan["duration_s"])
         phrases = plan["phrases"]
@@ -308,6 +285,11 @@ def sample_motion(plan: dict, seed: int, fps: float | None = None) -> tuple[Bvh,
         raise ValueError(f"plan of utterance {plan.get('id', '?')}: missing or bad entry {error}") from None
     if not spans:
         raise ValueError(f"plan of utterance {plan.get('id', '?')}: no phrases")
+    version = plan.get("generator_version", 2)
+    if version not in VERSIONS:
+        raise ValueError(f"plan of utterance {plan.get('id', '?')}: unknown generator_version {version!r}")
+    if version == 3:
+        return sample_motion_v3(plan, seed, fps)
     probs = np.array(list(true_mode_distribution(plan.get("mode_probs")).values()))
     rng = np.random.default_rng([seed, 2])
     modes = [MODES[i] for i in rng.choice(len(MODES), size=len(spans), p=probs)]
@@ -328,14 +310,14 @@ def sample_motion(plan: dict, seed: int, fps: float | None = None) -> tuple[Bvh,
         keys = [REST_POSE]
         for i, mode in enumerate(modes):
             target = REST_POSE
-            if _hands_of(mode)[side_index]:
+            if hands_of(mode)[side_index]:
                 height = mode.split("_")[1]
                 target = GESTURE_POSES[height] + rng.uniform(-1.0, 1.0, 4) * POSE_JITTER
             keys += ([REST_POSE] if i > 0 else []) + [target, target]
         keys.append(REST_POSE)
         pose[side] = _ease_keyframes(t, key_times, np.array(keys))
         for i, mode in enumerate(modes):
-            if _hands_of(mode)[side_index]:
+            if hands_of(mode)[side_index]:
                 for time, loudness in beats[i]:
                     pulse = loudness * np.exp(-0.5 * ((t - time) / BEAT_SD_S) ** 2)
                     pose[side][:, 1] += BEAT_SHOULDER_DEG * pulse
@@ -356,10 +338,10 @@ def sample_motion(plan: dict, seed: int, fps: float | None = None) -> tuple[Bvh,
         values[(f"{side}Arm", "Yrotation")] = sign * flexion
         values[(f"{side}ForeArm", "Yrotation")] = sign * elbow
 
-    joints = _skeleton_joints()
+    joints = skeleton_joints(SKELETON)
     columns = [values.get((j.name, c), np.zeros(n_frames)) for j in joints for c in j.channels]
     motion = np.stack(columns, axis=1) if columns else np.zeros((n_frames, 0))
-    return Bvh(joints, 1.0 / fps, motion), modes
+    return Bvh(joints, 1.0 / fps, motion), modes, None
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -384,7 +366,8 @@ def _write_utterance(folder: Path, split: str, file_id: int, position: int, para
     """Generate and write one utterance's WAV, BVH and plan."""
     file_seed = _file_seed(params["seed"], file_id)
     rng = np.random.default_rng([file_seed, 1])
-    duration = float(rng.uniform(params["min_duration_s"], params["max_duration_s"]))
+    duration = _draw_duration(rng, params)
+    version = params["generator_version"]
     plan = dict(
         id=file_id,
         split=split,
@@ -396,14 +379,31 @@ def _write_utterance(folder: Path, split: str, file_id: int, position: int, para
     )
     _write_wav(
         folder / "speech" / f"audio{file_id}.wav",
-        _synthesize_speech(plan, plan["sample_rate"], rng),
+        _synthesize_speech(plan, plan["sample_rate"], rng, CONNECTED_SPEECH_LEVEL if version >= 3 else 0.0),
         plan["sample_rate"],
     )
-    bvh, modes = sample_motion(plan, file_seed)
+    if version >= 3:
+        plan["generator_version"] = version
+    bvh, modes, draws = _sample_motion(plan, file_seed)
     for phrase, mode in zip(plan["phrases"], modes, strict=True):
         phrase["mode"] = mode
+    if draws is not None:
+        plan["motion_draws"] = draws
     save_bvh(folder / "motion" / f"gesture{file_id}.bvh", bvh)
     (folder / "motion" / f"gesture{file_id}.json").write_text(json.dumps(plan, indent=1) + "\n")
+
+
+def _draw_duration(rng: np.random.Generator, params: dict) -> float:
+    """One utterance's duration (s) by params' duration_distribution (`DURATION_DISTRIBUTIONS`)."""
+    low, high = params["min_duration_s"], params["max_duration_s"]
+    if params.get("duration_distribution", "uniform") == "uniform":
+        return float(rng.uniform(low, high))
+    shape = (PAPER_DURATION_MEAN_S / PAPER_DURATION_SD_S) ** 2
+    for _ in range(1000):
+        duration = rng.gamma(shape, PAPER_DURATION_MEAN_S / shape)
+        if low <= duration <= high:
+            return float(duration)
+    return float(rng.uniform(low, high))  # a range the gamma hardly reaches: uniform within it
 
 
 def _complete_corpus_parameters(root: Path) -> dict | None:
@@ -426,6 +426,8 @@ def generate_corpus(
     mode_probs: dict[str, float] | None = None,
     f0_base_range_hz=(85.0, 230.0),
     gain_range_db=(-6.0, 3.0),
+    version: int = GENERATOR_VERSION,
+    duration_distribution: str = "uniform",
     progress: bool = True,
 ) -> Path:
     """Write the synthetic corpus to `root` (layout in the module docstring) and return root as a Path.
@@ -433,7 +435,8 @@ def generate_corpus(
     Durations are uniform in [min_duration_s, max_duration_s] seconds; each file's speaker has an f0 base
     uniform in f0_base_range_hz (Hz) and its recording a level uniform in gain_range_db (dB). The k-th file
     of each split has BVH rate motion_fps[k % len(motion_fps)]. Each file depends only on (seed, id) and the
-    parameters.
+    parameters. version: the generator's version (`VERSIONS`; 2 reproduces the corpus of that version
+    exactly); duration_distribution: `DURATION_DISTRIBUTIONS` (version 3 only).
     Atomic: built in a temporary sibling folder, then renamed to root. If root already holds a complete
     corpus with the same parameters, nothing is done. A root holding an older or different synthetic corpus
     (or an empty folder) is replaced; any other existing root raises FileExistsError.
@@ -450,10 +453,19 @@ def generate_corpus(
         raise ValueError(f"motion_fps must be one or more positive frame rates, got {motion_fps}")
     f0_base_range_hz = _range(f0_base_range_hz, "f0_base_range_hz", F0_LIMITS_HZ[0], F0_LIMITS_HZ[1] / 2.0)
     gain_range_db = _range(gain_range_db, "gain_range_db", -40.0, MAX_GAIN_DB)
+    if version not in VERSIONS:
+        raise ValueError(f"version must be one of {list(VERSIONS)}, got {version!r}")
+    if duration_distribution not in DURATION_DISTRIBUTIONS or (
+        version < 3 and duration_distribution != "uniform"
+    ):
+        raise ValueError(
+            f"duration_distribution must be one of {list(DURATION_DISTRIBUTIONS)} (version 3; version 2 has only "
+            f"uniform), got {duration_distribution!r}"
+        )
     if int(sample_rate) != sample_rate or sample_rate < 8000:
         raise ValueError(f"sample_rate must be an integer of at least 8000 Hz, got {sample_rate}")
     params = dict(
-        generator_version=GENERATOR_VERSION,
+        generator_version=int(version),
         n_train=int(n_train),
         n_dev=int(n_dev),
         n_test=int(n_test),
@@ -466,6 +478,8 @@ def generate_corpus(
         f0_base_range_hz=f0_base_range_hz,
         gain_range_db=gain_range_db,
     )
+    if version >= 3:  # version 2's parameters stay as they were, so its corpora are found again
+        params["duration_distribution"] = duration_distribution
     params = json.loads(json.dumps(params))  # the form it takes in corpus.json, for comparison
     if _complete_corpus_parameters(root) == params:
         return root

@@ -47,14 +47,19 @@ def upper_body_speed(poses: np.ndarray, fps: float) -> np.ndarray:
     return np.linalg.norm(np.diff(joints, axis=0), axis=-1).mean(axis=1) * float(fps)
 
 
-def motion_beats(poses: np.ndarray, fps: float = 20.0, prominence: float = PROMINENCE) -> np.ndarray:
-    """Times (s) of the motion beats of (T, 3 J) positions at `fps` (see the module docstring)."""
-    speed = upper_body_speed(poses, fps)
+def speed_minima(speed: np.ndarray, fps: float, prominence: float = PROMINENCE) -> np.ndarray:
+    """Times (s) of the minima of a (T - 1,) speed between frames whose prominence is at least `prominence` of
+    its maximum; a minimum at step t is at (t + 0.5) / fps. None where nothing moves."""
     top = float(speed.max()) if len(speed) else 0.0
     if top <= 0:
         return np.zeros(0)
     minima, _ = find_peaks(-speed / top, prominence=prominence)
     return (minima + 0.5) / fps
+
+
+def motion_beats(poses: np.ndarray, fps: float = 20.0, prominence: float = PROMINENCE) -> np.ndarray:
+    """Times (s) of the motion beats of (T, 3 J) positions at `fps` (see the module docstring)."""
+    return speed_minima(upper_body_speed(poses, fps), fps, prominence)
 
 
 def speech_onsets(

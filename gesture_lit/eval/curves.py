@@ -1,11 +1,18 @@
 """Learning curves: dev KDE and bone-length error against training iteration, read from runs' TensorBoard logs.
 
     python -m gesture_lit.eval.curves <run folder> [<run folder> ...] --out docs/results/learning_curves.png
+    python -m gesture_lit.eval.curves <GAN run folders> --discriminator --out d_curves.png
+
+`--discriminator` draws instead, one panel per run, what D says at each validation (`DISCRIMINATOR_TAGS`, from
+`GanModule`): its mean output on the last training batch's real poses, on the dev split's real poses (a D far
+more sure of training sequences than of dev ones has memorised them) and on G's poses for the dev speech.
 
 Each run folder is one `python train.py` run (its `tb/` holds the event files that `GestureModule`'s validation
 writes: `val/kde`, `val/bone_error_mean`, ...). A run is labelled by its metrics.json `row` (the Table 1 row
-name), else by its folder name. Lightning logs a validation after iteration i at step i - 1 (it counts the
-batches that stepped before it), so the curves put it at i.
+name), else by its folder name. The models write each scalar at its iteration of Algorithm 1 (a validation
+after iteration i at step i: `GestureModule.log_scalars`); runs logged before that went through Lightning,
+which wrote a validation after iteration i at step i - 1 (the batches that had stepped before it) and an
+`epoch` scalar beside every write, so an event file with an `epoch` scalar is read one step later.
 """
 
 from __future__ import annotations
@@ -24,6 +31,16 @@ PANELS = {
     "val/bone_error_mean": ("dev bone-length error, mean (cm)", "log"),
 }
 
+# What D says at each validation (gesture_lit/models/gan.py): tag -> legend label.
+DISCRIMINATOR_TAGS = {
+    "val/d_real_train": "D(x), training real",
+    "val/d_real_dev": "D(x), dev real",
+    "val/d_fake_dev": "D(G(z)), dev speech",
+}
+
+# The scalar Lightning's logging added to every write (runs logged before `GestureModule.log_scalars`).
+LIGHTNING_EPOCH_TAG = "epoch"
+
 
 def read_scalars(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Every scalar tag of a run's TensorBoard logs: tag -> (iterations (N,) int, values (N,) float).
@@ -40,8 +57,10 @@ def read_scalars(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     for path in files:
         events = EventAccumulator(str(path), size_guidance={"scalars": 0})
         events.Reload()
-        for tag in events.Tags()["scalars"]:
-            merged.setdefault(tag, {}).update({e.step + 1: e.value for e in events.Scalars(tag)})
+        tags = events.Tags()["scalars"]
+        offset = 1 if LIGHTNING_EPOCH_TAG in tags else 0  # written by Lightning at its batch count
+        for tag in tags:
+            merged.setdefault(tag, {}).update({e.step + offset: e.value for e in events.Scalars(tag)})
     return {
         tag: (np.array(sorted(points), dtype=int), np.array([points[s] for s in sorted(points)], dtype=float))
         for tag, points in merged.items()
@@ -81,6 +100,32 @@ def learning_curve_figure(curves: dict[str, dict[str, tuple[np.ndarray, np.ndarr
     return figure
 
 
+def discriminator_figure(curves: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]):
+    """One panel per run (label -> read_scalars(...)) with the `DISCRIMINATOR_TAGS` curves, on [0, 1]."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    columns = min(3, len(curves))
+    rows = -(-len(curves) // columns)
+    figure, axes = plt.subplots(rows, columns, figsize=(4.5 * columns, 3.4 * rows), squeeze=False)
+    for axis in axes.flat[len(curves) :]:
+        axis.set_visible(False)
+    for axis, (label, scalars) in zip(axes.flat, curves.items()):
+        for tag, name in DISCRIMINATOR_TAGS.items():
+            if tag in scalars:
+                axis.plot(*scalars[tag], marker="o", markersize=3, label=name)
+        axis.axhline(0.5, color="grey", linewidth=0.8, linestyle=":")
+        axis.set_ylim(0.0, 1.0)
+        axis.set_title(label, fontsize=9)
+        axis.set_xlabel("training iteration (Algorithm 1)")
+        axis.grid(True, alpha=0.3)
+        axis.legend(fontsize=7)
+    figure.tight_layout()
+    return figure
+
+
 def main(argv: list[str] | None = None) -> int:
     """Read, plot, write. 0 when the figure was written, 2 when a run folder has no logs."""
     parser = argparse.ArgumentParser(
@@ -89,6 +134,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("run_dirs", nargs="+", type=Path, help="run folders of python train.py")
     parser.add_argument("--out", type=Path, default=Path("learning_curves.png"), help="PNG to write")
+    parser.add_argument(
+        "--discriminator", action="store_true", help="plot D's outputs at each validation (GAN runs) instead"
+    )
     args = parser.parse_args(argv)
     curves = {}
     try:
@@ -98,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     except FileNotFoundError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    figure = learning_curve_figure(curves)
+    figure = discriminator_figure(curves) if args.discriminator else learning_curve_figure(curves)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(args.out, dpi=110)
     for label, scalars in curves.items():

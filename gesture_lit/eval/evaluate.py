@@ -6,7 +6,7 @@ with different noise (0 for a deterministic model), the squared error to the rea
 error against the training data's links (`gesture_lit.skeleton`) and the motion measures (speed histograms,
 dynamics, diversity; on the embedded corpus mode coverage and speech timing) and, given a prepared
 `gesture_lit.eval.standard.GestureMetrics`, the field's standard metrics (FGD, beat consistency, L1 diversity,
-CCA; "gesture_metrics"). `evaluate_model` generates with
+CCA) with the timing score against its shift null ("gesture_metrics"). `evaluate_model` generates with
 a model and scores; `reference_scores` scores what brackets a model (the corpus's true sampler, and real
 motion assigned to the wrong speech; `cached_reference_scores` keeps them per data and settings). A new metric
 goes into `score_samples` (or `motion_measures`) and is then reported for every model and reference. `sample_distances` (squared error, noise and real spread) is
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -37,6 +38,8 @@ from gesture_lit.eval.motion import (
 )
 from gesture_lit.eval.timing import speech_timing
 from gesture_lit.skeleton import JOINT_GROUPS, bone_length_error, joint_roles
+
+log = logging.getLogger(__name__)
 
 
 def batch_to(batch: dict, device: torch.device) -> dict:
@@ -94,14 +97,22 @@ def speech_energies(items) -> list[np.ndarray]:
     return [item["speech"][: len(item["motion"]), 0].astype(np.float64) for item in items]
 
 
-def split_speech(datamodule, split: str) -> tuple[list[np.ndarray], list[np.ndarray] | None]:
-    """Each utterance's (T_i,) speech energy contour (the prosody's column 0, cut to the motion's length) and,
-    on the embedded corpus, its accent times (s; None for a real corpus): the speech side of beat
-    consistency."""
+def speech_pitches(items) -> list[np.ndarray]:
+    """Each feature item's (T_i,) f0 contour (the prosody's column 3, 0 where unvoiced), cut to its motion's
+    length: where the timing score finds its f0 accents."""
+    return [item["speech"][: len(item["motion"]), 3].astype(np.float64) for item in items]
+
+
+def split_speech(
+    datamodule, split: str
+) -> tuple[list[np.ndarray], list[np.ndarray] | None, list[np.ndarray]]:
+    """Each utterance's (T_i,) speech energy contour (the prosody's column 0, cut to the motion's length),
+    on the embedded corpus its accent times (s; None for a real corpus), and its (T_i,) f0 contour (column 3):
+    the speech side of beat consistency and of the timing score, in `GestureMetrics.score`'s order."""
     energies = speech_energies(datamodule.features[split])
     plans = corpus_plans(datamodule.splits[split])
     accents = None if plans is None else [np.array(accent_times(plan)) for plan in plans]
-    return energies, accents
+    return energies, accents, speech_pitches(datamodule.features[split])
 
 
 def motion_measures(
@@ -334,7 +345,7 @@ def reference_scores(
 
 # Part of every cached reference score's key: bump it when a change to the scoring changes what the same data
 # and settings score (cache entries of the old code are then not read).
-REFERENCES_CODE_VERSION = 1
+REFERENCES_CODE_VERSION = 2  # 2: the timing score (gesture_metrics.timing)
 
 
 def references_key(
@@ -370,6 +381,8 @@ def references_key(
         add(gesture_metrics.extractor_facts())
         add([gesture_metrics.sigma_s, gesture_metrics.prominence, gesture_metrics.onset_height])
         add([gesture_metrics.onset_gap_s, repr(gesture_metrics.fgd_settings)])
+        add([gesture_metrics.timing_sigma_s, gesture_metrics.timing_min_shift_s])
+        add(gesture_metrics.f0_prominence)
     return digest.hexdigest()[:16]
 
 
@@ -383,8 +396,8 @@ def cached_reference_scores(
 ) -> dict:
     """`reference_scores`, read from `<cache_dir>/<references_key>.json` where an earlier run wrote them (they
     depend on the data and settings only, never on a model: every job of a Table 1 sweep scores the same
-    references) and written there otherwise. A missing or unreadable entry is computed again; cache_dir None
-    always computes. The entry is JSON, read as data. Both paths return the JSON form (string keys)."""
+    references) and written there otherwise. A missing, unreadable or bad entry (`references_problem`) is
+    computed again, and a bad one reported; cache_dir None always computes. The entry is JSON, read as data. Both paths return the JSON form (string keys)."""
 
     def score() -> dict:
         scores = reference_scores(datamodule, split, seeds, fixed_bandwidth, gesture_metrics)
@@ -396,13 +409,45 @@ def cached_reference_scores(
     path = Path(cache_dir) / f"{key}.json"
     try:
         cached = json.loads(path.read_text())
-    except (OSError, ValueError):
+    except FileNotFoundError:
         cached = None
-    if isinstance(cached, dict) and "mismatched_real_motion" in cached:
-        return cached
+    except (OSError, ValueError) as error:
+        log.warning("references cache: ignoring unreadable entry %s (%s); scoring again", path, error)
+        cached = None
+    if cached is not None:
+        problem = references_problem(cached, split, len(seeds), fixed_bandwidth)
+        if problem is None:
+            return cached
+        log.warning("references cache: ignoring bad entry %s (%s); scoring again", path, problem)
     scores = score()
     write_json_atomic(path, scores)  # creates the folder
     return scores
+
+
+def references_problem(cached: object, split: str, n_seeds: int, fixed_bandwidth: float | None) -> str | None:
+    """Why a references-cache entry read back is not `reference_scores` of `split` over `n_seeds` seeds (with
+    the fixed bandwidth's scores where `fixed_bandwidth` is given); None where it is."""
+
+    def finite(value: object) -> bool:
+        return isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value)
+
+    if not isinstance(cached, dict) or "mismatched_real_motion" not in cached:
+        return "no mismatched_real_motion scores"
+    unknown = sorted(set(cached) - {"true_sampler", "mismatched_real_motion"})
+    if unknown:
+        return f"unknown references {', '.join(map(str, unknown))}"
+    for name, scores in cached.items():
+        if not isinstance(scores, dict) or scores.get("split") != split:
+            return f"{name}: not scores of the {split} split"
+        per_seed = scores.get("kde_per_seed")
+        if not (finite(scores.get("kde_mean")) and isinstance(per_seed, list) and len(per_seed) == n_seeds):
+            return f"{name}: no finite kde_mean over {n_seeds} seeds"
+        if not all(finite(value) for value in per_seed):
+            return f"{name}: kde_per_seed is not finite numbers"
+        fixed = scores.get("kde_fixed_bandwidth")
+        if fixed_bandwidth is not None and not (isinstance(fixed, dict) and finite(fixed.get("mean"))):
+            return f"{name}: no finite kde_fixed_bandwidth mean"
+    return None
 
 
 def reference_bandwidth(datamodule, split: str = "test", seeds: Sequence[int] = (0, 1, 2, 3, 4)) -> float:

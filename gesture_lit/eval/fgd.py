@@ -161,6 +161,10 @@ def frechet_distance_of(features_1: np.ndarray, features_2: np.ndarray) -> float
 # The extractor
 
 
+class ExtractorError(ValueError):
+    """A file that is not an FGD extractor saved by `FgdExtractor.save`; the message names it."""
+
+
 @dataclass(frozen=True)
 class FgdSettings:
     """Everything that determines a trained extractor (with the training windows).
@@ -353,7 +357,7 @@ class FgdExtractor:
         if path.is_file():
             try:
                 return cls.load(path)
-            except (OSError, RuntimeError, ValueError, KeyError, EOFError) as error:
+            except (OSError, ExtractorError) as error:
                 log.warning("fgd: ignoring unreadable cached extractor %s (%s); training again", path, error)
         extractor = cls.fit(sequences, settings, joint_names)
         extractor.save(path)
@@ -380,23 +384,44 @@ class FgdExtractor:
 
     @classmethod
     def load(cls, path: str | Path) -> FgdExtractor:
-        """An extractor saved by `save` (data only: `torch.load(weights_only=True)`)."""
-        entry = torch.load(Path(path), map_location="cpu", weights_only=True)
+        """An extractor saved by `save` (data only: `torch.load(weights_only=True)`). ExtractorError names a
+        file that is not one (a list, other globals, unknown settings, other weights); OSError where it
+        cannot be read."""
+        try:
+            entry = torch.load(Path(path), map_location="cpu", weights_only=True)
+        except OSError:
+            raise
+        except (
+            Exception
+        ) as error:  # the unpickler's refusals (disallowed globals, a zip of another kind, ...)
+            message = " ".join(str(error).split())[:300]
+            raise ExtractorError(
+                f"{path}: not an FGD extractor ({type(error).__name__}: {message})"
+            ) from None
+        if not isinstance(entry, dict):
+            raise ExtractorError(f"{path}: not an FGD extractor (it holds a {type(entry).__name__})")
         if entry.get("version") != EXTRACTOR_VERSION:
-            raise ValueError(
+            raise ExtractorError(
                 f"{path}: extractor version {entry.get('version')}, expected {EXTRACTOR_VERSION}"
             )
-        settings = FgdSettings(**entry["settings"])
-        # Building the network draws its (then overwritten) initial weights from torch's global generator; a
-        # training run loads its extractor between seeding and building its model, so without the fork the
-        # run's weights and noise would depend on whether the extractor was in the cache.
-        with torch.random.fork_rng(devices=[]):
-            model = WindowAutoencoder(
-                entry["n_values"], settings.window, settings.feature_dim, settings.channels
-            )
-        model.load_state_dict(entry["state_dict"])
-        normaliser = (entry["raw_mean"].numpy(), entry["raw_std"].numpy())
-        return cls(model, settings, entry["joint_names"], str(entry["key"]), dict(entry["facts"]), normaliser)
+        try:
+            settings = FgdSettings(**entry["settings"])
+            # Building the network draws its (then overwritten) initial weights from torch's global generator;
+            # a training run loads its extractor between seeding and building its model, so without the fork
+            # the run's weights and noise would depend on whether the extractor was in the cache.
+            with torch.random.fork_rng(devices=[]):
+                model = WindowAutoencoder(
+                    entry["n_values"], settings.window, settings.feature_dim, settings.channels
+                )
+            model.load_state_dict(entry["state_dict"])
+            normaliser = (entry["raw_mean"].numpy(), entry["raw_std"].numpy())
+            facts, joint_names, key = dict(entry["facts"]), entry["joint_names"], str(entry["key"])
+        except (AttributeError, KeyError, TypeError, ValueError, RuntimeError) as error:
+            message = " ".join(str(error).split())[:300]
+            raise ExtractorError(
+                f"{path}: not an FGD extractor ({type(error).__name__}: {message})"
+            ) from None
+        return cls(model, settings, joint_names, key, facts, normaliser)
 
     # -- scoring -------------------------------------------------------------------------------------------
     @torch.no_grad()

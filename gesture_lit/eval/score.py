@@ -13,9 +13,11 @@ generated: `.npy` ((T, 3 J) positions of `joints`, file units, at `fps`) or `.bv
     generate.py writes), scored as generation seeds (the KDE and every metric averaged over them).
 real: a folder of paired `<stem>.wav` + `<stem>.bvh` (or `.npy`) files, or a corpus in the paper's layout
     (`speech/audioN.wav` + `motion/gestureN.bvh`, named audioN, the stem generate.py gives its outputs; the
-    split `split` of it). With a WAV, the pair goes through the training pipeline itself
-    (`gesture_lit.data.prepare.extract_utterance`: the same positions, the same speech features), and its
-    speech energy gives beat consistency; without one, BC is left out.
+    split `split` of it). With a WAV, a .bvh pair goes through the training pipeline itself
+    (`gesture_lit.data.prepare.extract_utterance`: the same positions, the same speech features) and a .npy
+    pair gets the WAV's prosody (`gesture_lit.data.features.extract_prosody`, cut with the motion to the
+    shorter as the pipeline cuts them); the speech energy gives beat consistency and the f0 the timing score's
+    accents. Without a WAV for every utterance, BC and timing are left out (and the scorer says so).
 reference: the FGD extractor: a `.pt` file of `.cache/fgd/` (the one a run used is named in its metrics.json,
     "fgd_extractor"), or a folder of training motion (paired folder or paper layout: its train split) to train
     one on (cached); null trains it on the real motions themselves (a yardstick fitted to what it measures:
@@ -26,7 +28,10 @@ joint sets must agree; a generated and a real motion whose durations differ by m
 `align_tolerance_s` (a frame-rate mismatch, most often) are an error; each error is one line naming the
 file. The scores are `gesture_lit.eval.evaluate.score_samples`'s: KDE log-likelihood (the paper's protocol),
 noise spread, bone-length error, speed-histogram Hellinger distances, dynamics, diversity, on the embedded
-corpus mode coverage and speech timing, and "gesture_metrics" (FGD, BC, L1 diversity, CCA). They are printed
+corpus mode coverage and speech timing, and "gesture_metrics" (FGD, BC, the timing score, L1 diversity, CCA).
+They are printed (BC: how near the motion's beats lie to the speech onsets, which more beats alone raise;
+Timing: whether the wrists' beats lie nearer the f0 accents at the true offset than with the motion shifted
+within each utterance, a z-score about 0 for motion that ignores the speech, `gesture_lit.eval.synchrony`)
 and written as JSON to `out`. Exit status: 0, 2 for bad input (one line `score: <message>`), see
 `gesture_lit.command`.
 """
@@ -43,9 +48,11 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.atomic import write_json_atomic
+from gesture_lit.checks import load_numbers
 from gesture_lit.command import command_app, run_app
 from gesture_lit.data.bvh import load_bvh, resample
 from gesture_lit.data.corpus import TakeuchiCorpus, Utterance
+from gesture_lit.data.features import align, extract_prosody
 from gesture_lit.data.prepare import FeatureSettings, extract_utterance
 from gesture_lit.skeleton import (
     UPPER_BODY_CHAINS,
@@ -58,6 +65,10 @@ from gesture_lit.skeleton import (
 
 SAMPLE_SUFFIX = re.compile(r"(.+)_sample(\d+)")
 MOTION_SUFFIXES = (".bvh", ".npy")
+
+
+# The longest motion a scored file may hold: 24 hours at 20 fps and 33 values are 0.46 GB of float64 positions.
+MAX_MOTION_HOURS = 24
 
 
 class ScoreError(ValueError):
@@ -73,16 +84,12 @@ def read_motion(path: Path, settings: FeatureSettings) -> np.ndarray:
     n_values = 3 * len(settings.joints)
     if path.suffix.lower() == ".npy":
         try:
-            positions = np.load(path, allow_pickle=False)
-        except (OSError, ValueError) as error:
-            raise ScoreError(f"{path}: cannot read it as a .npy array ({error})") from None
+            positions = load_numbers(path)
+        except ValueError as error:
+            raise ScoreError(str(error)) from None
         if positions.ndim == 3 and positions.shape[1:] == (len(settings.joints), 3):
             positions = positions.reshape(len(positions), -1)
-        if (
-            positions.ndim != 2
-            or positions.shape[1] != n_values
-            or not np.issubdtype(positions.dtype, np.number)
-        ):
+        if positions.ndim != 2 or positions.shape[1] != n_values:
             raise ScoreError(
                 f"{path}: array of shape {positions.shape}, expected (T, {n_values}): a different joint set "
                 f"than the {len(settings.joints)} joints {', '.join(settings.joints)}"
@@ -95,6 +102,12 @@ def read_motion(path: Path, settings: FeatureSettings) -> np.ndarray:
             raise ScoreError(f"{path}: a different joint set: no joint named {missing}")
         if bvh.n_frames == 0:
             raise ScoreError(f"{path}: the BVH file has no frames")
+        hours = (bvh.n_frames - 1) * bvh.frame_time / 3600
+        if hours > MAX_MOTION_HOURS:  # checked before resampling allocates it at settings.fps
+            raise ScoreError(
+                f"{path}: {bvh.n_frames} frames at Frame Time {bvh.frame_time:g} s last {hours:.3g} hours, over "
+                f"the {MAX_MOTION_HOURS} hours a motion file may hold"
+            )
         positions = bvh.positions(translation_channels=settings.translation_channels)[
             :, bvh.index(settings.joints)
         ]
@@ -125,7 +138,7 @@ class RealUtterance:
     motion_path: Path
     wav: Path | None
     motion: np.ndarray  # (T, 3 J) file units
-    energy: np.ndarray | None  # (T,) the speech energy contour, None without a WAV
+    speech: np.ndarray | None  # (T, 6) the prosody (energy in column 0, f0 in column 3), None without a WAV
 
 
 def list_real(root: Path, split: str) -> list[tuple[str, Path, Path | None]]:
@@ -147,15 +160,23 @@ def list_real(root: Path, split: str) -> list[tuple[str, Path, Path | None]]:
 
 
 def load_real(root: Path, split: str, settings: FeatureSettings) -> list[RealUtterance]:
+    """The real utterances of `root` (`list_real`), each with its motion and, where it has a WAV, its
+    prosody at the motion's frames (see the module docstring)."""
     real = []
     for name, motion_path, wav in list_real(root, split):
         if wav is not None and motion_path.suffix.lower() == ".bvh":
             features = extract_utterance(Utterance(name, wav, motion_path), settings)
-            motion = features["motion"].astype(np.float64)
-            energy = features["speech"][:, 0].astype(np.float64)
+            motion, speech = features["motion"].astype(np.float64), features["speech"].astype(np.float64)
+        elif wav is not None:  # .npy positions beside a WAV: the WAV's prosody, cut as the pipeline cuts
+            prosody = extract_prosody(wav, settings.fps)
+            speech, motion = align(
+                prosody, read_motion(motion_path, settings), settings.fps, settings.align_tolerance_s,
+                str(wav), str(motion_path),
+            )  # fmt: skip
+            speech = speech.astype(np.float64)
         else:
-            motion, energy = read_motion(motion_path, settings), None
-        real.append(RealUtterance(name, motion_path, wav, motion, energy))
+            motion, speech = read_motion(motion_path, settings), None
+        real.append(RealUtterance(name, motion_path, wav, motion, speech))
     return real
 
 
@@ -198,14 +219,14 @@ def load_generated(
 class ScoredCorpus:
     """What `gesture_lit.eval.evaluate.score_samples` reads of a data module, for a scored folder: settings,
     the links between joints, reference bone lengths, the split's utterances (for the embedded corpus's
-    plans beside the BVH files) and features (speech energy, for beat consistency)."""
+    plans beside the BVH files) and features (the prosody, for beat consistency and timing)."""
 
     def __init__(self, real: list[RealUtterance], settings: FeatureSettings, parents: list[int]):
         self.settings = settings
         self.parents = parents
         self._real = real
         self.splits = {"test": [Utterance(u.name, u.wav or u.motion_path, u.motion_path) for u in real]}
-        self.features = {"test": [{"motion": u.motion, "speech": u.energy[:, None]} for u in real]}
+        self.features = {"test": [{"motion": u.motion, "speech": u.speech} for u in real]}
 
     def reference_link_lengths(self):
         return reference_link_lengths([u.motion for u in self._real], self.parents)
@@ -250,8 +271,8 @@ def align_pairs(
     for i, u in enumerate(real):  # one length per utterance for every sample, real included
         length = min([len(u.motion)] + [len(aligned[k][i]) for k in aligned])
         u.motion = u.motion[:length]
-        if u.energy is not None:
-            u.energy = u.energy[:length]
+        if u.speech is not None:
+            u.speech = u.speech[:length]
         for k in aligned:
             aligned[k][i] = aligned[k][i][:length]
     return aligned
@@ -263,7 +284,7 @@ def align_pairs(
 
 def prepare_metrics(cfg: DictConfig, real: list[RealUtterance], settings: FeatureSettings):
     """The configured `GestureMetrics`, its extractor from `reference` (see the module docstring)."""
-    from gesture_lit.eval.fgd import FgdExtractor
+    from gesture_lit.eval.fgd import ExtractorError, FgdExtractor
 
     metrics = instantiate(cfg.metrics)
     reference = cfg.reference
@@ -271,8 +292,10 @@ def prepare_metrics(cfg: DictConfig, real: list[RealUtterance], settings: Featur
         path = Path(str(reference)).expanduser()
         try:
             extractor = FgdExtractor.load(path)
-        except (OSError, RuntimeError, ValueError, KeyError, EOFError) as error:
-            raise ScoreError(f"{path}: not an FGD extractor file ({error})") from None
+        except ExtractorError as error:  # names the file
+            raise ScoreError(str(error)) from None
+        except OSError as error:
+            raise ScoreError(f"{path}: cannot read it ({error.strerror or error})") from None
         if extractor.joint_names != joint_roles(settings.joints):
             raise ScoreError(
                 f"{path}: an extractor of the joints {extractor.joint_names}, not {joint_roles(settings.joints)}"
@@ -333,16 +356,24 @@ def score_command(cfg: DictConfig) -> list[Path]:
     names = {u.name for u in real}
     samples = load_generated(Path(str(cfg.generated)).expanduser(), names, settings, suffixes)
     aligned = align_pairs(samples, real, settings.align_tolerance_s, settings.fps)
-    with_audio = all(u.energy is not None for u in real)
+    with_audio = all(u.speech is not None for u in real)
+    if not with_audio:
+        without = [u.name for u in real if u.speech is None]
+        print(
+            f"score: no WAV beside {len(without)} real utterance(s) ({', '.join(without[:3])}...): BC and "
+            "timing need the speech and are left out",
+            file=sys.stderr,
+        )
     for u in real:
-        if u.energy is None:  # no WAV: beat consistency is left out (a zero contour has no onsets)
-            u.energy = np.zeros(len(u.motion))
+        if u.speech is None:  # no WAV: BC and timing are left out (a zero contour has no onsets)
+            u.speech = np.zeros((len(u.motion), 6))
     metrics, reference = prepare_metrics(cfg, real, settings)
     corpus = ScoredCorpus(real, settings, skeleton_parents(real, settings.joints))
     result = score_samples(aligned, [u.motion for u in real], corpus, "test", None, metrics)
     if not with_audio:
-        result["gesture_metrics"].pop("bc", None)
-        result["gesture_metrics"]["per_seed"].pop("bc", None)
+        for key in ("bc", "timing", "timing_gain"):
+            result["gesture_metrics"].pop(key, None)
+            result["gesture_metrics"]["per_seed"].pop(key, None)
     result.update(
         generated=str(cfg.generated),
         real=str(cfg.real),
@@ -373,9 +404,19 @@ def report(result: dict) -> str:
     ]
     names = {
         "fgd": "FGD", "fgd_raw": "FGD (raw)", "bc": "BC", "bc_accents": "BC (accents)",
+        "timing": "Timing", "timing_accents": "Timing (accents)",
         "l1_diversity": "L1 diversity", "l1_sample_diversity": "L1 sample diversity", "cca": "CCA",
     }  # fmt: skip
-    lines += [f"{label:<20}{standard[key]:.4g}" for key, label in names.items() if key in standard]
+    notes = {  # what BC and the timing score measure, one line each
+        "bc": "how near the beats lie to the speech onsets; more beats alone raise it",
+        "timing": f"z against the motion shifted in time, gain {standard.get('timing_gain', float('nan')):.3g}; "
+        "about 0 when the beats ignore the speech's f0 accents",
+    }
+    lines += [
+        f"{label:<20}{standard[key]:.4g}" + (f"  ({notes[key]})" if key in notes else "")
+        for key, label in names.items()
+        if key in standard
+    ]
     lines.append(
         f"FGD extractor       {standard.get('fgd_extractor')} (trained on {result['fgd_reference']})"
     )

@@ -81,6 +81,8 @@ MOTION_COLUMNS = {
     "fgd_raw": ("gesture_metrics", "fgd_raw"),
     "bc": ("gesture_metrics", "bc"),
     "bc_accents": ("gesture_metrics", "bc_accents"),
+    "timing": ("gesture_metrics", "timing"),
+    "timing_accents": ("gesture_metrics", "timing_accents"),
     "l1_diversity": ("gesture_metrics", "l1_diversity"),
     "cca": ("gesture_metrics", "cca"),
 }
@@ -107,6 +109,8 @@ MARKDOWN_HEADERS = {
     "fgd_raw": "FGD (raw)",
     "bc": "BC",
     "bc_accents": "BC (accents)",
+    "timing": "timing (z)",
+    "timing_accents": "timing (accents, z)",
     "l1_diversity": "L1 diversity",
     "cca": "CCA",
     "status": "status",
@@ -134,9 +138,11 @@ PAIRED_MEASURES = {
     "KDE, fixed bandwidth": (("test", "kde_fixed_bandwidth", "mean"), True),
     "phrase agreement": (("test", "motion", "speech_timing", "phrase_agreement"), True),
     "beat error (s)": (("test", "motion", "speech_timing", "beat_error_s"), False),
-    # the field's standard metrics (gesture_lit/eval/standard.py): FGD lower is better, BC higher
+    # the field's standard metrics (gesture_lit/eval/standard.py): FGD lower is better, BC higher; the timing
+    # score against its shift null (gesture_lit/eval/synchrony.py) higher
     "FGD": (("test", "gesture_metrics", "fgd"), False),
     "BC": (("test", "gesture_metrics", "bc"), True),
+    "timing": (("test", "gesture_metrics", "timing"), True),
 }
 # A difference is called resolved when |mean| > RESOLVED_SE x its SE over seeds and at least
 # RESOLVED_AGREEMENT of the seeds agree in sign (4 of 5).
@@ -586,7 +592,7 @@ def format_paired_markdown(differences: list[PairedDifference]) -> str:
         "generation seeds; mean and SE over the training seeds (std / sqrt(n)); agree: seeds whose d_s has "
         f"the mean's sign. A difference is resolved when |mean| > {RESOLVED_SE:g} SE and at least "
         f"{RESOLVED_AGREEMENT:.0%} of the seeds agree (4 of 5); otherwise it is not resolved at this budget. "
-        "KDE, phrase agreement and BC: higher is better; beat error and FGD: lower is better.",
+        "KDE, phrase agreement, BC and timing: higher is better; beat error and FGD: lower is better.",
         "",
         "| row - other | measure | mean | SE | agree | per seed | verdict |",
         "| --- | --- | --- | --- | --- | --- | --- |",
@@ -663,7 +669,12 @@ def format_markdown(rows: list[dict], jobs: list[JobResult] | None = None) -> st
         "distance of 34-frame windows in the features of an autoencoder trained on the corpus's training "
         "motion (its key in metrics.json fgd_extractor); FGD (raw): the same on z-normalised position "
         "windows; BC (higher is better): beat consistency, motion beats against speech onsets detected "
-        "from the audio's intensity (sigma 0.3 s), BC (accents) against the corpus's accents; L1 diversity: "
+        "from the audio's intensity (sigma 0.3 s), BC (accents) against the corpus's accents: how near the beats "
+        "lie, which more beats alone raise; timing (z, higher is better): whether the wrists' beats lie nearer "
+        "the speech's f0 accents (sigma 0.1 s) at the true offset than with the motion shifted circularly by "
+        "1 s or more within each utterance, as a z-score against those shifts (about 0 for motion that "
+        "ignores the speech, whatever its beat density; gesture_lit/eval/synchrony.py), timing (accents, z) "
+        "against the corpus's accents; L1 diversity: "
         "per sequence, mean over frames of the L1 distance to its mean pose (cm; compare with Ground "
         "Truth's); CCA: first canonical correlation between generated and real positions "
         "(gesture_lit/eval/standard.py). Ground Truth: the real test motion scored against itself (FGD 0 "

@@ -8,8 +8,8 @@ generates the dev split with fixed noise and logs, in original units (the data m
   (0 for a deterministic model), in file units per value;
 - `val/bone_error_mean`, `val/bone_error_p95`: per-link length error against the training data's links
   (`gesture_lit.skeleton.bone_length_error`), file units;
-- `val/fgd`, `val/fgd_raw`, `val/bc`: FGD (extractor features and raw windows) and beat consistency
-  (`gesture_lit.eval.standard`), where the training script gave the model a prepared `gesture_metrics`
+- `val/fgd`, `val/fgd_raw`, `val/bc`, `val/timing`: FGD (extractor features and raw windows), beat
+  consistency and the timing score against its shift null (`gesture_lit.eval.standard`), where the training script gave the model a prepared `gesture_metrics`
   (cheap: the extractor is trained once before training and cached);
 - a figure of one dev utterance's wrist heights, generated against real, every `figure_every` validations.
 
@@ -35,7 +35,7 @@ import lightning as L
 import torch
 
 from gesture_lit.data.batches import length_mask
-from gesture_lit.eval.evaluate import sample_distances, speech_energies
+from gesture_lit.eval.evaluate import sample_distances, speech_energies, speech_pitches
 from gesture_lit.eval.kde import kde_log_likelihood
 from gesture_lit.skeleton import bone_length_error
 
@@ -127,14 +127,16 @@ class GestureModule(L.LightningModule):
             **bones,
         }
         metrics.update(self._standard_metrics(datamodule, unscale))
-        self.log_dict(metrics, prog_bar=False)
+        # for the checkpoint callbacks (val/kde) and metrics.json's dev_last; TensorBoard gets them by iteration
+        self.log_dict(metrics, prog_bar=False, logger=False)
         self.log("val_kde", metrics["val/kde"], prog_bar=True, logger=False)
+        self.log_scalars(metrics, self.iteration)
         if self.figure_every and datamodule is not None and self._validations % self.figure_every == 0:
             self._log_figure(self._val_outputs[0], datamodule)
         self._validations += 1
 
     def _standard_metrics(self, datamodule, unscale) -> dict[str, float]:
-        """val/fgd, val/fgd_raw, val/bc of the first generation against the real dev motions (per sequence,
+        """val/fgd, val/fgd_raw, val/bc, val/timing of the first generation against the real dev motions (per sequence,
         in file units), or {} without a prepared `gesture_metrics` or the dev features."""
         gesture_metrics = getattr(self, "gesture_metrics", None)
         features = getattr(datamodule, "features", {}).get("dev")
@@ -148,10 +150,13 @@ class GestureModule(L.LightningModule):
         if len(real) != len(features):  # not the dev split in file order: nothing to pair the speech with
             return {}
         try:
-            scores = gesture_metrics.score({0: generated}, real, speech_energies(features))
+            scores = gesture_metrics.score(
+                {0: generated}, real, speech_energies(features), None, speech_pitches(features)
+            )
         except ValueError:  # e.g. dev utterances shorter than one FGD window
             return {}
-        return {f"val/{key}": float(scores[key]) for key in ("fgd", "fgd_raw", "bc") if key in scores}
+        keys = ("fgd", "fgd_raw", "bc", "timing")
+        return {f"val/{key}": float(scores[key]) for key in keys if key in scores}
 
     def _log_figure(self, out: dict, datamodule) -> None:
         experiment = getattr(self.logger, "experiment", None)
@@ -168,6 +173,23 @@ class GestureModule(L.LightningModule):
         experiment.add_figure("dev/wrist_height", figure, global_step=self.iteration)
 
     # -- helpers for subclasses -------------------------------------------------------------------------
+    def log_scalars(self, values: dict, iteration: int, every: int = 1) -> None:
+        """Write each of `values` (name -> number or 0-d tensor) to the run's TensorBoard at step `iteration`,
+        an iteration of Algorithm 1 (1 = the first; a validation after iteration i at i), where `iteration`
+        is a multiple of `every` (trainer.log_every_n_steps for the training scalars).
+
+        Lightning's own logging (`self.log`) would put them at its batch count, add an `epoch` scalar to every
+        write and, with on_epoch, `_step` / `_epoch` copies of each; the models call `self.log(...,
+        logger=False)` only for what the callbacks and the progress bar read."""
+        if every > 1 and iteration % every:
+            return
+        for logger in self.loggers:
+            experiment = getattr(logger, "experiment", None)
+            if not hasattr(experiment, "add_scalar"):
+                continue
+            for name, value in values.items():
+                experiment.add_scalar(name, float(value), global_step=iteration)
+
     def check_finite(self, **losses: torch.Tensor) -> None:
         """Stop with a clear message naming the iteration when a loss is NaN or infinite."""
         bad = [name for name, value in losses.items() if not torch.isfinite(value).all()]

@@ -307,7 +307,8 @@ class BaselineModule(GestureModule):
         optimizer.zero_grad()
         self.manual_backward(loss)
         optimizer.step()
-        self.log(name, loss.detach(), on_step=True, on_epoch=False, batch_size=motion.shape[0])
+        self.log(name, loss.detach(), on_step=True, on_epoch=False, logger=False, batch_size=motion.shape[0])
+        self.log_scalars({name: loss.detach()}, self.iteration, every=self.trainer.log_every_n_steps)
         return loss.detach()
 
     @torch.no_grad()

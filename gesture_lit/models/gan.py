@@ -286,9 +286,40 @@ class GanModule(GestureModule):
         self.ema_updates += 1
 
     # -- Algorithm 1 ------------------------------------------------------------------------------------
-    def _fake(self, batch: dict) -> torch.Tensor:
-        noise = self.noise_for(batch, kind=self.hparams.train_noise).to(self.device)
+    def _fake(self, batch: dict, generator: torch.Generator | None = None) -> torch.Tensor:
+        noise = self.noise_for(batch, generator, kind=self.hparams.train_noise).to(self.device)
         return self.generator(batch["speech"], noise, batch["lengths"])
+
+    # -- what D says at each validation: a memorisation check ---------------------------------------------
+    # val/d_real_train: D's mean output on the last training batch's real poses; val/d_real_dev on the dev
+    # split's real poses; val/d_fake_dev on G's poses for the dev speech (training noise, drawn from a
+    # generator of its own, so the training's random stream is untouched). A D that tells training sequences
+    # from dev ones (d_real_train far above d_real_dev) has memorised the training set.
+    def on_validation_epoch_start(self) -> None:
+        super().on_validation_epoch_start()
+        self._d_sums = {"val/d_real_dev": [0.0, 0], "val/d_fake_dev": [0.0, 0]}
+
+    def validation_step(self, batch: dict, batch_idx: int) -> None:
+        super().validation_step(batch, batch_idx)
+        generator = torch.Generator().manual_seed(self.validation_seed + 7919 + batch_idx)
+        mask = length_mask(batch["lengths"], batch["motion"].shape[1])
+        real, fake = torch.sigmoid(self._score_real_and_fake(batch, self._fake(batch, generator))).chunk(2)
+        for key, scores in (("val/d_real_dev", real), ("val/d_fake_dev", fake)):
+            self._d_sums[key][0] += float(scores[mask].sum())
+            self._d_sums[key][1] += int(mask.sum())
+
+    def on_validation_epoch_end(self) -> None:
+        super().on_validation_epoch_end()
+        if self.trainer.sanity_checking or not self._d_sums["val/d_real_dev"][1]:
+            return
+        logged = {key: total / count for key, (total, count) in self._d_sums.items()}
+        probe = getattr(self, "_last_training_batch", None)
+        if probe is not None:
+            with torch.no_grad():
+                logits = self.discriminator(probe["motion"], probe["speech"], probe["lengths"])
+            mask = length_mask(probe["lengths"], probe["motion"].shape[1])
+            logged["val/d_real_train"] = float(masked_mean(torch.sigmoid(logits), mask))
+        self.log_scalars(logged, self.iteration)
 
     def _score_real_and_fake(self, batch: dict, fake: torch.Tensor) -> torch.Tensor:
         """D's logits (2B, T): the batch's real poses, then `fake`, scored as one batch of 2B sequences
@@ -375,10 +406,12 @@ class GanModule(GestureModule):
             )
 
     def training_step(self, batch: dict, batch_idx: int) -> None:
+        iteration = self.iteration + 1  # the one this step runs (its optimizer steps advance global_step)
         opt_g, opt_d = self.optimizers()
         self._set_learning_rates(opt_g, opt_d)
         batches = split_batch(batch, self.batches_per_iteration)
         first = batches[0]
+        self._last_training_batch = {k: first[k].detach() for k in ("motion", "speech", "lengths")}
         stats = self._discriminator_step(first, opt_d)
         with torch.no_grad():
             after_real, after_fake = self._score_real_and_fake(first, stats["fake"]).chunk(2)
@@ -421,4 +454,10 @@ class GanModule(GestureModule):
         for key in ("mode_seeking_ratio", "variety_error"):
             if key in g_stats:
                 logged[f"train/{key}"] = g_stats[key]
-        self.log_dict(logged, on_step=True, on_epoch=True, batch_size=len(first["lengths"]))
+        # epoch means for the run's verdict (training.final_train_stats reads train/*_epoch); TensorBoard gets
+        # each iteration's values
+        epoch_means = {f"{name}_epoch": value for name, value in logged.items()}
+        self.log_dict(
+            epoch_means, on_step=False, on_epoch=True, logger=False, batch_size=len(first["lengths"])
+        )
+        self.log_scalars(logged, iteration, every=self.trainer.log_every_n_steps)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -24,9 +25,15 @@ SHIPPED_FACTS = Path(__file__).with_name("default.json")
 FACT_KEYS = ("row", "model", "seed", "iterations", "fit_seconds", "test", "ground_truth", "references")
 
 
+# An interpolation of another key, ${noise.F}: followed by `evaluation_settings` (a resolver's is refused).
+PLAIN_INTERPOLATION = re.compile(r"\$\{([\w.]+)\}")
+
+
 def evaluation_settings(run_folder: Path) -> dict:
     """The run's own `EVALUATION_MODEL_KEYS` (model.eval_noise, F, p_repeat) from its .hydra/config.yaml;
-    none where the run folder has no config (its checkpoint's own settings then stand)."""
+    none where the run folder has no config (its checkpoint's own settings then stand). Plain interpolations
+    (`${noise.F}`) are followed; a resolver's (`${oc.env:HOME}`) ValueError names the key: it would fix a value
+    of this machine into the shipped checkpoint."""
     from omegaconf import OmegaConf
 
     from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS
@@ -34,9 +41,25 @@ def evaluation_settings(run_folder: Path) -> dict:
     path = run_folder / ".hydra" / "config.yaml"
     if not path.is_file():
         return {}
-    config = OmegaConf.load(path)
-    model = config.get("model") or {}
-    return {k: OmegaConf.select(config, f"model.{k}") for k in EVALUATION_MODEL_KEYS if k in model}
+    raw = OmegaConf.to_container(OmegaConf.load(path), resolve=False)
+
+    def lookup(dotted: str):
+        node = raw
+        for part in dotted.split("."):
+            node = node.get(part) if isinstance(node, dict) else None
+        return node
+
+    settings = {}
+    for key in EVALUATION_MODEL_KEYS:
+        if key not in (raw.get("model") or {}):
+            continue
+        value, followed = lookup(f"model.{key}"), 0
+        while isinstance(value, str) and (plain := PLAIN_INTERPOLATION.fullmatch(value)) and followed < 10:
+            value, followed = lookup(plain[1]), followed + 1
+        if isinstance(value, str) and "${" in value:
+            raise ValueError(f"{path}: model.{key} is {value!r}, not a value of the run: not shipping it")
+        settings[key] = value
+    return settings
 
 
 def ship(
