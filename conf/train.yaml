@@ -1,18 +1,18 @@
 # Entry config of train.py. Compose with groups, e.g.
-#   python train.py                                  # the unrolled CGAN, one z per sequence (Unrolled-CGAN*)
-#   python train.py model=unrolled_cgan seed=3       # cgan | unrolled_cgan | proposed | baseline
-#   python train.py -m model=proposed noise.F=20,30,40,50,60   # the Proposed rows, one trained model
+#   python train.py                                  # the proposed model: Proposed (F=40)**
+#   python train.py model=unrolled_cgan seed=3       # proposed | unrolled_cgan | cgan | baseline
+#   python train.py -m noise.F=20,30,40,50,60        # the Proposed rows, one trained model
 #   python train.py data=takeuchi data.corpus.root=/data/takeuchi experiment=paper
 defaults:
   - _self_
   - paths: default
   - hydra: default
   - data: synthetic
-  # The unrolled CGAN generating with one z per sequence (Algorithm 1); the paper's proposed model is
-  # model=proposed (Algorithm 2's variating noise at generation). Why this default:
-  # docs/experiments/2026-12-17-quick-preset-fourth-round.md.
-  - model: unrolled_cgan
-  - noise: repeat
+  # The paper's proposed model: the unrolled CGAN (Algorithm 1) generating with variating noise (Algorithm 2).
+  # Each model config chooses the noise of its paper row (cgan, unrolled_cgan: noise=repeat); noise=... wins.
+  # noise comes first: a model config's `override /noise` needs it listed before the model.
+  - noise: variating
+  - model: proposed
   - trainer: cpu
   - logger: tensorboard
   - callbacks: default

@@ -19,7 +19,7 @@ from pathlib import Path
 import lightning as L
 import numpy as np
 import torch
-from hydra.utils import instantiate
+from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.atomic import atomic_open, remove_stale_temporaries, write_json_atomic
@@ -33,7 +33,7 @@ from gesture_lit.eval.evaluate import (
     reference_bandwidth,
     speed_histogram_figures,
 )
-from gesture_lit.eval.table import row_name
+from gesture_lit.eval.table import RUN_FILE, row_name
 from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.base import TrainingDiverged
 from gesture_lit.progress import IterationProgressBar
@@ -167,13 +167,23 @@ def final_train_stats(trainer: L.Trainer) -> dict:
     return stats
 
 
-def table_row(cfg: DictConfig, model) -> str:
-    """The Table 1 row a run scores (`gesture_lit.eval.table.row_name`), from the model it evaluates."""
-    if not model.is_generative:
+def table_row(cfg: DictConfig) -> str:
+    """The Table 1 row a run scores (`gesture_lit.eval.table.row_name`), from its model config: the class's
+    `is_generative` and the arguments the model is built with (`cfg.model`, so the row is known before any data
+    work, `RUN_FILE`)."""
+    if not get_class(cfg.model._target_).is_generative:
         return row_name(False, False, False)
-    hp = model.hparams
-    unrolled, variating = hp.unroll_steps > 0, hp.eval_noise == "variating"
-    return row_name(True, unrolled, variating, hp.F, hp.unroll_style, hp.train_noise == "variating")
+    hp = cfg.model
+    unrolled = (hp.get("unroll_steps") or 0) > 0
+    variating = hp.get("eval_noise") == "variating"
+    return row_name(
+        True,
+        unrolled,
+        variating,
+        hp.get("F"),
+        hp.get("unroll_style", "paper"),
+        hp.get("train_noise") == "variating",
+    )
 
 
 class ResumeError(ValueError):
@@ -395,6 +405,28 @@ def check_config(cfg: DictConfig) -> None:
         value = OmegaConf.select(cfg, key, default=choices[0])
         if value not in choices:
             raise ValueError(f"{key} must be one of {', '.join(choices)}, got {value!r}")
+    check_noise(cfg)
+
+
+def check_noise(cfg: DictConfig) -> None:
+    """Fail where the noise settings cannot act as written: Algorithm 2's chunk length or repeat probability
+    given with one noise vector per sequence (noise=repeat), or a model whose generation noise (the proposed
+    model's variating noise) contradicts the noise= option."""
+    kind = OmegaConf.select(cfg, "noise.kind")
+    if kind == "repeat":
+        for key in ("F", "p_repeat"):
+            value = OmegaConf.select(cfg, f"noise.{key}")
+            if value is not None:
+                raise ValueError(
+                    f"noise.{key}={value} cannot act with noise=repeat (one noise vector per sequence); "
+                    f"Algorithm 2's chunks need noise=variating (the default, model=proposed)"
+                )
+    eval_noise = OmegaConf.select(cfg, "model.eval_noise")
+    if kind is not None and eval_noise is not None and eval_noise != kind:
+        raise ValueError(
+            f"model.eval_noise={eval_noise} contradicts noise={kind}: model=proposed generates with variating "
+            f"noise; one noise vector per sequence is model=unrolled_cgan noise=repeat"
+        )
 
 
 def _is_number(value: object) -> bool:
@@ -418,6 +450,8 @@ def train(cfg: DictConfig) -> dict:
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
     remove_leftovers(output_dir, output_dir / "checkpoints")  # a sweep run again: its killed job's folder
+    # The row and seed, before any data work: a job killed before its metrics.json keeps its row in Table 1.
+    write_json_atomic(output_dir / RUN_FILE, {"row": table_row(cfg), "seed": cfg.seed})
     if cfg.get("torch_threads") is not None:
         torch.set_num_threads(int(cfg.torch_threads))
     if cfg.get("keep_freed_memory") and not keep_freed_memory():
@@ -447,7 +481,7 @@ def train(cfg: DictConfig) -> dict:
     metrics = {
         "status": "ok",
         "problems": [],
-        "row": table_row(cfg, model),
+        "row": table_row(cfg),
         "model": cfg.model._target_.rsplit(".", 1)[-1],
         "seed": int(cfg.seed),
         **facts,

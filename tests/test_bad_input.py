@@ -550,3 +550,31 @@ def test_a_wav_whose_header_claims_more_than_it_holds_is_one_line_naming_it(tmp_
     with pytest.raises(AudioError, match=r"cut.wav: truncated: its header claims more samples than it holds"):
         load_sound(cut)
     assert load_sound(tmp_path / "whole.wav").duration == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        # issue 36: Algorithm 2's settings with one noise vector per sequence used to be silently ignored
+        (["noise=repeat", "noise.F=30"], "noise.F=30 cannot act with noise=repeat"),
+        (["model=unrolled_cgan", "noise.p_repeat=0.3"], "noise.p_repeat=0.3 cannot act with noise=repeat"),
+        # the proposed model generates with variating noise: noise=repeat would score another row
+        (["noise=repeat"], "model.eval_noise=variating contradicts noise=repeat"),
+    ],
+)
+def test_noise_settings_that_cannot_act_fail_naming_the_key(overrides, message, tmp_path):
+    from conftest import compose_config
+
+    from gesture_lit.training import check_config
+
+    with pytest.raises(ValueError, match=f"^{re.escape(message)}"):
+        check_config(compose_config(overrides, tmp_path, tmp_path / "cache"))
+    for allowed in (["noise.F=30"], ["model=unrolled_cgan"], ["model=cgan", "noise=variating", "noise.F=20"]):
+        check_config(compose_config(allowed, tmp_path, tmp_path / "cache"))
+
+
+def test_repeat_noise_with_a_chunk_length_is_one_line_exit_2(tmp_path):
+    """Issue 36: `python train.py noise=repeat noise.F=30` is rejected with one line, before any data work."""
+    result = run_train(["noise=repeat", "noise.F=30"], tmp_path)
+    assert_one_line_failure(result, tmp_path / "log", "noise.F=30 cannot act with noise=repeat")
+    assert not (tmp_path / "cache").exists()  # nothing generated or extracted

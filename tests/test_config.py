@@ -104,15 +104,14 @@ def test_the_embedded_corpus_trains_one_signature_wherever_the_repository_is(tmp
 
 
 def test_ablation_runs_name_their_table_rows(tmp_path):
-    from types import SimpleNamespace
+    from omegaconf import OmegaConf
 
     from gesture_lit.training import table_row
 
     def row(**hparams):
         defaults = dict(unroll_steps=5, unroll_style="paper", eval_noise="repeat", train_noise="repeat", F=40)
-        return table_row(
-            None, SimpleNamespace(is_generative=True, hparams=SimpleNamespace(**(defaults | hparams)))
-        )
+        model = {"_target_": "gesture_lit.models.gan.GanModule"} | defaults | hparams
+        return table_row(OmegaConf.create({"model": model}))
 
     assert row() == "Unrolled-CGAN*"
     assert row(unroll_steps=0) == "CGAN*"

@@ -50,14 +50,22 @@ def metrics_for(row, kde_mean, kde_se=1.0, noise_spread=0.1, status="ok", motion
     return metrics
 
 
-def write_job(sweep_dir, number, overrides, metrics=None):
-    """A job folder as Hydra lays it out: <sweep>/<n>_<overrides>/.hydra/overrides.yaml (+ metrics.json)."""
+def write_job(sweep_dir, number, overrides, metrics=None, run=None):
+    """A job folder as Hydra lays it out: <sweep>/<n>_<overrides>/.hydra/overrides.yaml (+ metrics.json, + the
+    run file `run` that train.py writes when the job starts)."""
     folder = sweep_dir / f"{number}_{','.join(overrides)}"
     (folder / ".hydra").mkdir(parents=True)
     (folder / ".hydra" / "overrides.yaml").write_text("".join(f"- {o}\n" for o in overrides))
     if metrics is not None:
         (folder / "metrics.json").write_text(json.dumps(metrics))
+    if run is None and isinstance(metrics, dict) and metrics.get("row"):  # train.py wrote both
+        run = {"row": metrics["row"], "seed": metrics.get("seed")}
+    if run is not None:
+        (folder / table.RUN_FILE).write_text(json.dumps(run))
     return folder
+
+
+UNROLLED_SEED_1 = {"row": "Unrolled-CGAN*", "seed": 1}  # the run file of a job killed before its metrics
 
 
 def row_by_name(rows):
@@ -97,7 +105,7 @@ def test_rows_follow_the_paper_order_with_paper_values_and_seeds_averaged(full_s
 
 def test_missing_and_failed_jobs_are_marked_and_the_other_rows_keep_their_numbers(full_sweep):
     models, _ = full_sweep
-    write_job(models, 4, ["model=unrolled_cgan", "seed=1"])  # killed before metrics.json
+    write_job(models, 4, ["model=unrolled_cgan", "seed=1"], run=UNROLLED_SEED_1)  # killed before metrics.json
     # the baseline's only job crashed; one of the proposed jobs collapsed
     (models / "0_model=baseline,seed=0" / "metrics.json").write_text(
         json.dumps(
@@ -133,11 +141,12 @@ def test_missing_and_failed_jobs_are_marked_and_the_other_rows_keep_their_number
 
 
 def test_a_row_whose_only_job_was_killed_is_missing_with_the_reason(tmp_path):
-    write_job(tmp_path, 0, ["model=cgan"], metrics_for(None, -10.0))
-    write_job(tmp_path, 1, ["model=baseline"])
+    write_job(tmp_path, 0, ["model=cgan"], metrics_for(None, -10.0), run={"row": "CGAN*", "seed": 0})
+    write_job(tmp_path, 1, ["model=baseline"], run={"row": "Baseline", "seed": 0})
     (tmp_path / "2_model=proposed").mkdir()
-    write_job(tmp_path, 3, ["model=unrolled_cgan"])
+    write_job(tmp_path, 3, ["model=unrolled_cgan"], run={"row": "Unrolled-CGAN*", "seed": 0})
     (tmp_path / "3_model=unrolled_cgan" / "metrics.json").write_text('{"status": "ok", "te')  # truncated
+    write_job(tmp_path, 4, ["model=cgan", "seed=1"], metrics_for(None, -30.0))  # killed before run.json
     named = row_by_name(table_rows(collect_jobs(tmp_path)))
     assert named["Baseline"]["status"] == f"missing: {table.MISSING_METRICS}"
     assert named["Unrolled-CGAN*"]["status"].startswith("missing: unreadable")
@@ -145,80 +154,51 @@ def test_a_row_whose_only_job_was_killed_is_missing_with_the_reason(tmp_path):
     # a row no job scores is still listed
     assert named["Proposed (F=50)**"]["status"] == f"missing: {table.NO_JOB}"
     assert named["CGAN*"]["kde_mean"] == -10.0
+    # a job that names no row anywhere is listed by its folder, with the reason
+    assert (
+        named["4_model=cgan,seed=1"]["status"]
+        == f"missing: neither metrics.json nor {table.RUN_FILE} names the job's row"
+    )
 
 
-@pytest.mark.parametrize(
-    "overrides, row",
-    [
-        (["model=cgan", "seed=3"], "CGAN*"),
-        (["model=baseline"], "Baseline"),
-        (["model=unrolled_cgan"], "Unrolled-CGAN*"),
-        (["model=proposed", "noise=variating", "noise.F=30"], "Proposed (F=30)**"),
-        (["model=proposed"], "Proposed (F=40)**"),
-        (["model=unrolled_cgan", "noise=variating", "noise.F=50"], "Proposed (F=50)**"),
-        (["experiment=tiny"], "Unrolled-CGAN*"),  # train.yaml's default model
-        (["model=cgan", "noise=variating", "noise.F=20"], "CGAN (F=20)**"),
-        (["model=my_gan"], "model=my_gan"),
-    ],
-)
-def test_the_row_is_derived_from_the_overrides_when_metrics_lacks_it(tmp_path, overrides, row):
-    write_job(tmp_path, 0, overrides, metrics_for(None, -42.0))
-    (job,) = collect_jobs(tmp_path)
-    assert job.row == row and job.status == "ok"
-    named = row_by_name(table_rows([job]))
-    assert named[row]["kde_mean"] == -42.0
-    assert named[row]["paper"] == PAPER_TABLE1.get(row)
-
-
-def test_what_the_overrides_leave_out_is_read_from_conf(tmp_path, monkeypatch):
-    assert table.train_default("model") == "unrolled_cgan" and table.train_default("noise") == "repeat"
-    assert table.default_F("variating") == table.default_F("repeat") == "40"  # conf/noise/*.yaml's F
-    # a job's missing noise.F is its noise option's F, where it names none train.yaml's noise option's
-    (tmp_path / "noise").mkdir()
-    (tmp_path / "train.yaml").write_text("defaults:\n  - _self_\n  - model: proposed\n  - noise: repeat\n")
-    (tmp_path / "noise" / "repeat.yaml").write_text("kind: repeat\nF: 25\n")
-    (tmp_path / "noise" / "variating.yaml").write_text("kind: variating\nF: 35\n")
-    monkeypatch.setattr(table, "CONFIG_DIR", tmp_path)
-    assert table.row_from_overrides([]) == "Proposed (F=25)**"
-    assert table.row_from_overrides(["noise=variating"]) == "Proposed (F=35)**"
-    assert table.row_from_overrides(["noise=variating", "noise.F=20"]) == "Proposed (F=20)**"
-    with pytest.raises(ValueError, match="no noise option 'gaussian'"):
-        table.row_from_overrides(["noise=gaussian"])
-
-
-ROWS_OF_OVERRIDES = [
+ROWS_OF_CONFIGS = [
     (["model=cgan", "seed=3"], "CGAN*"),
     (["model=baseline"], "Baseline"),
     (["model=baseline", "noise=variating"], "Baseline"),
     (["model=unrolled_cgan"], "Unrolled-CGAN*"),
     (["model=proposed", "noise.F=30"], "Proposed (F=30)**"),
+    (["model=proposed"], "Proposed (F=40)**"),
     (["model=unrolled_cgan", "noise=variating", "noise.F=50"], "Proposed (F=50)**"),
-    (["experiment=tiny"], "Unrolled-CGAN*"),  # train.yaml's default model: the unrolled CGAN
+    (["experiment=tiny"], "Proposed (F=40)**"),  # train.yaml's default model: the proposed model
+    (["noise.F=20"], "Proposed (F=20)**"),  # the design card's F sweep
     (["model=cgan", "noise=variating", "noise.F=20"], "CGAN (F=20)**"),
+    (["model=unrolled_cgan", "gan.unroll_style=kept"], "CGAN (k D steps kept)"),
+    (["model=proposed", "model.train_noise=variating"], "Proposed (F=40, trained with variating noise)"),
 ]
 
 
-@pytest.mark.parametrize("overrides, row", ROWS_OF_OVERRIDES)
-def test_a_run_and_its_overrides_name_the_same_row(tmp_path, overrides, row):
-    """training.table_row (from the model a run builds) and row_from_overrides (from a job's overrides) are
-    one namer: they agree for every model config."""
-    from types import SimpleNamespace
-
+@pytest.mark.parametrize("overrides, row", ROWS_OF_CONFIGS)
+def test_a_run_names_its_row_from_its_config(tmp_path, overrides, row):
+    """training.table_row names the row from the composed model config (what train.py records in run.json and
+    metrics.json); the table reads it back from run.json where metrics.json lacks it."""
     from conftest import compose_config
-    from hydra.utils import get_class
 
     from gesture_lit.training import table_row
 
-    cfg = compose_config(overrides, tmp_path, tmp_path / "cache")
-    model = SimpleNamespace(is_generative=get_class(cfg.model._target_).is_generative, hparams=cfg.model)
-    assert table_row(cfg, model) == table.row_from_overrides(overrides) == row
+    assert table_row(compose_config(overrides, tmp_path, tmp_path / "cache")) == row
+    write_job(tmp_path / "sweep", 0, overrides, metrics_for(None, -42.0), run={"row": row, "seed": 2})
+    (job,) = collect_jobs(tmp_path / "sweep")
+    assert job.row == row and job.status == "ok" and table.job_seed(job) == 0  # metrics.json's seed first
+    named = row_by_name(table_rows([job]))
+    assert named[row]["kde_mean"] == -42.0
+    assert named[row]["paper"] == PAPER_TABLE1.get(row)
 
 
 def test_unknown_rows_come_after_the_paper_rows(tmp_path):
-    write_job(tmp_path, 0, ["model=my_gan"], metrics_for(None, -1.0))
-    write_job(tmp_path, 1, ["model=cgan"], metrics_for(None, -2.0))
+    write_job(tmp_path, 0, ["model=my_gan"], metrics_for("My GAN", -1.0))
+    write_job(tmp_path, 1, ["model=cgan"], metrics_for("CGAN*", -2.0))
     rows = table_rows(collect_jobs(tmp_path))
-    assert [r["row"] for r in rows] == PAPER_ROWS + ["model=my_gan"]
+    assert [r["row"] for r in rows] == PAPER_ROWS + ["My GAN"]
 
 
 def test_motion_measures_are_averaged_when_present(tmp_path):
@@ -238,7 +218,7 @@ def test_motion_measures_are_averaged_when_present(tmp_path):
 
 def test_markdown_and_csv_hold_every_row(full_sweep, tmp_path):
     models, _ = full_sweep
-    write_job(models, 4, ["model=unrolled_cgan", "seed=1"])
+    write_job(models, 4, ["model=unrolled_cgan", "seed=1"], run=UNROLLED_SEED_1)
     (models / "0_model=baseline,seed=0" / "metrics.json").write_text(
         json.dumps({"status": "failed", "problems": ["a | b\nc"], "row": "Baseline"})
     )
@@ -264,7 +244,7 @@ def test_markdown_and_csv_hold_every_row(full_sweep, tmp_path):
 
 def test_main_writes_into_the_first_sweep_dir_and_exits_0_with_missing_jobs(full_sweep, capsys):
     models, proposed = full_sweep
-    write_job(models, 4, ["model=unrolled_cgan", "seed=1"])
+    write_job(models, 4, ["model=unrolled_cgan", "seed=1"], run=UNROLLED_SEED_1)
     assert table.main([f"sweeps=[{models},{proposed}]"]) == 0
     assert (models / "table1.md").is_file() and (models / "table1.csv").is_file()
     captured = capsys.readouterr()
@@ -439,7 +419,7 @@ def test_reference_rows_and_bone_and_timing_columns(tmp_path):
 @pytest.mark.parametrize("content", ["null", "[]", "3"])
 def test_a_metrics_file_that_is_not_an_object_marks_its_job_missing(tmp_path, content):
     write_job(tmp_path, 0, ["model=cgan"], metrics_for("CGAN*", -100.0))
-    folder = write_job(tmp_path, 1, ["model=baseline"])
+    folder = write_job(tmp_path, 1, ["model=baseline"], run={"row": "Baseline", "seed": 0})
     (folder / "metrics.json").write_text(content)
     rows = row_by_name(table_rows(collect_jobs(tmp_path)))
     assert (

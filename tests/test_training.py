@@ -90,12 +90,13 @@ def test_seed_zero_is_honoured(tmp_path, shared_cache):
 
 @pytest.mark.slow
 def test_multirun_sweep_over_noise_chunk_length(tmp_path, shared_cache):
+    """Issue 36: the design card's `python train.py -m noise.F=...` (no model named) gives the Proposed rows,
+    one per F, from one trained model (the second job reuses the first one's)."""
     result = run_train_script(
         [
             "-m",
-            "model=proposed",
-            "experiment=tiny",
             "noise.F=20,30",
+            "experiment=tiny",
             f"paths.log_dir={tmp_path}",
             f"paths.cache_dir={shared_cache}",
         ]
@@ -103,11 +104,13 @@ def test_multirun_sweep_over_noise_chunk_length(tmp_path, shared_cache):
     assert result.returncode == 0, result.stderr[-3000:]
     metrics = sorted(tmp_path.glob("multiruns/*/*/*/metrics.json"))
     assert [p.parent.name for p in metrics] == [
-        "0_experiment=tiny,model=proposed,noise.F=20",
-        "1_experiment=tiny,model=proposed,noise.F=30",
+        "0_noise.F=20,experiment=tiny",
+        "1_noise.F=30,experiment=tiny",
     ]
-    for path in metrics:
-        assert json.loads(path.read_text())["status"] in ("ok", "failed")
+    runs = [json.loads(path.read_text()) for path in metrics]
+    assert [run["row"] for run in runs] == ["Proposed (F=20)**", "Proposed (F=30)**"]
+    assert all(run["status"] in ("ok", "failed") for run in runs)
+    assert runs[1]["trained_in"] == runs[0]["trained_in"]  # one trained model, evaluated twice
 
 
 @pytest.mark.slow

@@ -1,4 +1,5 @@
-# One noise vector per sequence, repeated over time (the * rows of Table 1).
+# One noise vector per sequence, repeated over time (the * rows of Table 1). Algorithm 2's settings cannot act
+# here: noise.F or noise.p_repeat given with noise=repeat is an error, not silently ignored.
 kind: repeat
-F: 40          # chunk length of the variating schedule (unused here; kept so noise.F sweeps compose)
-p_repeat: 0.5  # repeat probability of the variating schedule (unused here)
+F: null
+p_repeat: null

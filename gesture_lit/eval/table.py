@@ -10,9 +10,9 @@ seeds). Jobs of one row (several seeds) are averaged. A job that failed, or neve
 row in the table, marked with the reason; it never hides the other rows. The output is `table1.md` and
 `table1.csv`, beside the paper's numbers.
 
-Pure python + numpy + PyYAML (a Hydra dependency): no torch, so it runs anywhere the run folders are. What a
-job's overrides leave out (its model, its noise option's F) is read from the repository's conf/, where it is
-defined (`train_default`, `default_F`).
+Pure python + numpy: no torch, so it runs anywhere the run folders are. A job's row and seed are what the run
+recorded (metrics.json; `run.json`, written when the job starts, for a job killed before its metrics): never
+re-derived from its override strings or from conf/.
 """
 
 from __future__ import annotations
@@ -28,9 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from gesture_lit import CONFIG_DIR
 from gesture_lit.atomic import write_text_atomic
 
 # Mean log-likelihood of the test set, Wu et al. 2021, Table 1 (Takeuchi corpus). The * rows generate with
@@ -54,15 +52,9 @@ ROW_ORDER = ["Ground Truth", *REFERENCE_ROWS, *list(PAPER_TABLE1)[1:]]
 MISSING_METRICS = "no metrics.json (the job was killed or crashed before writing it)"
 NO_JOB = "no job folder scores this row"
 
-# What each model config is, for naming its row (`row_name`): config name -> (generative, unrolled,
-# generates with variating noise whatever noise= says). `unrolled_cgan` generating with variating noise is the
-# proposed model.
-MODEL_CONFIGS = {
-    "baseline": (False, False, False),
-    "cgan": (True, False, False),
-    "unrolled_cgan": (True, True, False),
-    "proposed": (True, True, True),
-}
+# What a job records when it starts (`gesture_lit.training.train`), before any data work: {"row", "seed"}. A job
+# killed before its metrics.json keeps its row in the table by it.
+RUN_FILE = "run.json"
 
 # Optional extra measures of a scored split (metrics["test"], or a reference): column name -> path of keys.
 MOTION_COLUMNS = {
@@ -165,16 +157,13 @@ class JobResult:
     metrics: dict | None
 
 
-def read_overrides(folder: Path) -> list[str]:
-    """The job's override strings from `<folder>/.hydra/overrides.yaml` (a YAML list of strings)."""
-    path = folder / ".hydra" / "overrides.yaml"
+def read_run_file(folder: Path) -> dict:
+    """What the job recorded when it started (`RUN_FILE`): {"row", "seed"}; {} where it is absent or unreadable."""
     try:
-        overrides = yaml.safe_load(path.read_text()) or []
-    except (OSError, yaml.YAMLError) as error:
-        raise ValueError(f"{path}: unreadable overrides ({error})") from error
-    if not isinstance(overrides, list) or not all(isinstance(o, str) for o in overrides):
-        raise ValueError(f"{path}: expected a YAML list of override strings, got {overrides!r}")
-    return overrides
+        facts = json.loads((folder / RUN_FILE).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return {}
+    return facts if isinstance(facts, dict) else {}
 
 
 def row_name(
@@ -190,7 +179,7 @@ def row_name(
     (not a paper row); the ablation rows: unroll_style "kept" -> KEPT_D_STEPS_ROW, "official" ->
     OFFICIAL_SCHEDULE_ROW (with " (F=<F>)**" when generating with variating noise), and the proposed model
     trained with variating noise -> VARIATING_TRAINING_ROW. The one row namer: `gesture_lit.training.table_row`
-    names a run's row from its model, `row_from_overrides` a job's from its overrides."""
+    names a run's row with it from the run's model config."""
     if not generative:
         return "Baseline"
     if unrolled and unroll_style in ("kept", "official"):
@@ -201,61 +190,6 @@ def row_name(
             return VARIATING_TRAINING_ROW.format(F=F)
         return f"{'Proposed' if unrolled else 'CGAN'} (F={F})**"
     return "Unrolled-CGAN*" if unrolled else "CGAN*"
-
-
-def override_values(overrides: list[str]) -> dict[str, str]:
-    """key -> value of a job's `key=value` and `+key=value` overrides (deletions `~key` left out)."""
-    values = {}
-    for override in overrides:
-        key, sep, value = override.lstrip("+").partition("=")
-        if sep and not key.startswith("~"):
-            values[key] = value
-    return values
-
-
-def train_default(group: str) -> str:
-    """The option of config group `group` that conf/train.yaml's defaults list chooses (model -> "unrolled_cgan"):
-    what a job ran with where its overrides name none."""
-    path = CONFIG_DIR / "train.yaml"
-    try:
-        defaults = yaml.safe_load(path.read_text())["defaults"]
-        return next(str(d[group]) for d in defaults if isinstance(d, dict) and group in d)
-    except (OSError, yaml.YAMLError, KeyError, TypeError, StopIteration):
-        raise ValueError(f"{path}: its defaults list chooses no {group} option") from None
-
-
-def default_F(noise: str) -> str:
-    """noise.F of the noise option `noise` (conf/noise/<noise>.yaml): Algorithm 2's chunk length in frames at
-    20 fps that a job ran with where its overrides set no noise.F."""
-    path = CONFIG_DIR / "noise" / f"{noise}.yaml"
-    try:
-        return str(yaml.safe_load(path.read_text())["F"])
-    except (OSError, yaml.YAMLError, KeyError, TypeError):
-        raise ValueError(f"{path}: no noise option {noise!r} with a chunk length F") from None
-
-
-def row_from_overrides(overrides: list[str]) -> str:
-    """The Table 1 row a job scores, from its Hydra overrides (for metrics.json files without "row").
-
-    model=baseline|cgan|unrolled_cgan -> "Baseline" | "CGAN*" | "Unrolled-CGAN*"; model=proposed ->
-    "Proposed (F=<noise.F>)**", as is unrolled_cgan with noise=variating (the same model); cgan with
-    noise=variating -> "CGAN (F=<noise.F>)**"; an unknown model -> its override string. What the overrides
-    leave out is read from conf/: no model -> train.yaml's default (proposed), no noise.F -> the F of the
-    job's noise option (`default_F`, conf/noise/<option>.yaml; train.yaml's where it names none).
-    ValueError where conf/ does not say.
-    """
-    values = override_values(overrides)
-    model = values.get("model") or train_default("model")
-    if model not in MODEL_CONFIGS:
-        return f"model={model}"
-    generative, unrolled, always_variating = MODEL_CONFIGS[model]
-    variating = always_variating or "variating" in (values.get("noise"), values.get("noise.kind"))
-    style = values.get("gan.unroll_style", values.get("model.unroll_style", "paper"))
-    trained_variating = values.get("model.train_noise") == "variating"
-    F = None  # named only in the rows of variating noise
-    if generative and variating:
-        F = values.get("noise.F") or default_F(values.get("noise") or train_default("noise"))
-    return row_name(generative, unrolled, variating, F, style, trained_variating)
 
 
 def _failure_reason(metrics: dict) -> str:
@@ -280,14 +214,11 @@ def read_job(folder: Path) -> JobResult:
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
             metrics, status, reason = None, "missing", f"unreadable {path}: {error}"
 
-    row = (metrics or {}).get("row")
+    row = (metrics or {}).get("row") or read_run_file(folder).get("row")
     if not row:
-        try:
-            row = row_from_overrides(read_overrides(folder))
-        except ValueError as error:
-            row = folder.name
-            if status == "ok":
-                status, reason = "missing", f"{error}; and metrics.json names no row"
+        row = folder.name
+        if status == "ok":
+            status, reason = "missing", f"neither metrics.json nor {RUN_FILE} names the job's row"
     if metrics is None:
         return JobResult(folder, str(row), status, reason, None)
 
@@ -480,15 +411,13 @@ def table_rows(jobs: list[JobResult]) -> list[dict]:
 
 
 def job_seed(job: JobResult) -> int | None:
-    """The training seed of a job: metrics.json's "seed", else a `seed=` override, else None."""
-    seed = (job.metrics or {}).get("seed")
-    if isinstance(seed, int) and not isinstance(seed, bool):
-        return seed
-    try:
-        value = override_values(read_overrides(job.folder)).get("seed", "")
-    except ValueError:
-        return None
-    return int(value) if value.lstrip("-").isdigit() else None
+    """The training seed of a job: metrics.json's "seed", else the one it recorded when it started (`RUN_FILE`),
+    else None."""
+    for facts in (job.metrics or {}, read_run_file(job.folder)):
+        seed = facts.get("seed")
+        if isinstance(seed, int) and not isinstance(seed, bool):
+            return seed
+    return None
 
 
 @dataclass

@@ -106,8 +106,9 @@ class GanModule(GestureModule):
             validation, which picks the best checkpoint, uses `train_noise`: the unrolled CGAN and the
             Proposed rows are one trained model, whichever of them trains it.
         F: Algorithm 2's chunk length, in frames at the data's frame rate (20 fps: F = 40 is 2 s), the config's
-            `noise.F`: variating noise draws or repeats a vector every F frames.
-        p_repeat: Algorithm 2's probability that a chunk repeats the previous chunk's vector.
+            `noise.F`: variating noise draws or repeats a vector every F frames. None where the run's noise is
+            repeat (conf/noise/repeat.yaml sets none): generating with variating noise then needs an F given.
+        p_repeat: Algorithm 2's probability that a chunk repeats the previous chunk's vector (None as F).
         skeleton_output: G ends in the skeleton-keeping layer; needs `skeleton`.
         skeleton: the data's skeleton statistics (`GestureDataModule.skeleton_statistics`, set by the
             training script like the dimensions).
@@ -143,8 +144,8 @@ class GanModule(GestureModule):
         gradient_clip: float | None = None,
         train_noise: str = "repeat",
         eval_noise: str = "repeat",
-        F: int = 40,
-        p_repeat: float = 0.5,
+        F: int | None = 40,
+        p_repeat: float | None = 0.5,
         skeleton_output: bool = False,
         skeleton: dict | None = None,
         ema_decay: float | None = None,
@@ -252,8 +253,14 @@ class GanModule(GestureModule):
     # -- generation -------------------------------------------------------------------------------------
     def noise_for(self, batch: dict, generator: torch.Generator | None = None, kind: str | None = None):
         hp = self.hparams
+        kind = kind or hp.eval_noise
+        if kind == "variating" and (hp.F is None or hp.p_repeat is None):
+            raise ValueError(
+                "variating noise needs Algorithm 2's noise.F and noise.p_repeat: this model's run used noise=repeat "
+                "and records none (give them, e.g. noise.F=40 noise.p_repeat=0.5)"
+            )
         return make_noise(
-            kind or hp.eval_noise,
+            kind,
             batch["lengths"],
             hp.noise_dim,
             hp.F,
