@@ -6,7 +6,7 @@
   and weights; nothing named in the checkpoint is imported or instantiated.
 - What generation needs besides the weights travels in the checkpoint as plain values: the scalers, the
   feature settings (the stored config's `data` entries) and the BVH skeleton for the export
-  (`GestureDataModule.state_dict`, see `gesture_lit.skeleton.skeleton_to_data`).
+  (`GestureDataModule.state_dict`, see `gesture_lit.data.skeleton.skeleton_to_data`).
 
 Hyper-parameters a checkpoint stores under an old name are read under today's (`RENAMED_HYPER_PARAMETERS`).
 
@@ -118,7 +118,7 @@ class TrainedRun(NamedTuple):
     model: Any  # the GestureModule, in eval mode
     config: dict  # the run's resolved config (plain values)
     scalers: dict  # "speech", "mfcc", "motion" -> MinMaxScaler to and from the model's (-1, 1) units
-    skeleton: dict | None  # the BVH skeleton for the export (`gesture_lit.skeleton.skeleton_to_data`)
+    skeleton: dict | None  # the BVH skeleton for the export (`gesture_lit.data.skeleton.skeleton_to_data`)
 
 
 def load_run(path: str | Path, target: str | None = None, **evaluation_settings) -> TrainedRun:

@@ -17,8 +17,13 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+from omegaconf import OmegaConf
 
+from gesture_lit.checkpoint import load_run
+from gesture_lit.command import command_app, run_app
 from gesture_lit.data.features import PROSODY_COLUMNS
+from gesture_lit.inference import GenerateError, find_checkpoint, speech_features, speech_files
+from gesture_lit.pretrained import SHIPPED_CHECKPOINT
 
 
 def outside_range_fractions(frames: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
@@ -85,9 +90,6 @@ def coverage(frames: np.ndarray, low: np.ndarray, high: np.ndarray, names: list[
 def measure(wavs: list[Path], checkpoint: Path) -> list[Coverage]:
     """`coverage` of each WAV's features (those the model reads) against the training range of the model
     at `checkpoint`."""
-    from gesture_lit.checkpoint import load_run
-    from gesture_lit.generate import speech_features
-
     model, config, scalers, _ = load_run(checkpoint)
     key = getattr(model, "speech_feature", "speech")
     low, high = scalers[key].data_min, scalers[key].data_max
@@ -109,11 +111,6 @@ def pooled(rows: list[Coverage]) -> Coverage:
 def coverage_command(cfg) -> list[Path]:
     """Print the coverage of `cfg.audio`'s recordings against `cfg.ckpt`'s training range (conf/coverage.yaml);
     writes nothing."""
-    from omegaconf import OmegaConf
-
-    from gesture_lit.generate import GenerateError, find_checkpoint, speech_files
-    from gesture_lit.pretrained import SHIPPED_CHECKPOINT
-
     if OmegaConf.is_missing(cfg, "audio"):
         raise GenerateError("audio=<wav file or folder> is required")
     wavs = speech_files(cfg.audio)
@@ -139,9 +136,6 @@ def coverage_command(cfg) -> list[Path]:
 
 
 def _app():
-    from gesture_lit.command import command_app
-    from gesture_lit.generate import GenerateError
-
     # Bad input (a missing or unreadable WAV, a checkpoint that is not one): one line, exit status 2.
     return command_app(
         "coverage", coverage_command, (GenerateError, OSError, ValueError), 2, "nothing written"
@@ -151,8 +145,6 @@ def _app():
 def main(argv: list[str] | None = None) -> int:
     """`python -m gesture_lit.coverage audio=<wav or folder> [ckpt=<run or .ckpt>]`: a Hydra app on
     conf/coverage.yaml (`--help` lists every setting)."""
-    from gesture_lit.command import run_app
-
     return run_app(_app(), argv)
 
 

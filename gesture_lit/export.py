@@ -57,7 +57,7 @@ from pathlib import Path
 import numpy as np
 
 from gesture_lit.data.bvh import POSITION_CHANNELS, ROTATION_CHANNELS, Bvh, BvhJoint, load_bvh, save_bvh
-from gesture_lit.skeleton import UPPER_BODY_JOINTS, joint_parents, topological_order
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS, joint_parents, topological_order
 
 _AXIS = {"X": 0, "Y": 1, "Z": 2}
 _LOCK_COS = 1e-8  # |cos(middle angle)| below this: gimbal lock, the first and last angles merge

@@ -39,8 +39,8 @@ from tqdm.auto import tqdm
 from gesture_lit.checks import load_numbers
 from gesture_lit.command import command_app, in_multirun, run_app
 from gesture_lit.data.bvh import Bvh, forward_kinematics, load_bvh, resample
+from gesture_lit.data.skeleton import UPPER_BODY_CHAINS, UPPER_BODY_JOINTS
 from gesture_lit.export import as_joint_frames
-from gesture_lit.skeleton import UPPER_BODY_CHAINS, UPPER_BODY_JOINTS
 
 SIDE_COLOURS = {"left": "#d62728", "right": "#1f77b4", "centre": "#444444"}
 DEFAULT_SIZE = (960, 480)  # pixels, width x height; both even (the H.264 encoder needs even sizes)

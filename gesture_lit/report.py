@@ -164,9 +164,9 @@ def videos(
         return []
     from gesture_lit.checkpoint import CheckpointError, load_run
     from gesture_lit.data.prepare import FeatureSettings, extract_utterance
-    from gesture_lit.generate import generate_samples, speech_batch
+    from gesture_lit.data.skeleton import joint_roles
+    from gesture_lit.inference import generate_samples, speech_batch
     from gesture_lit.render import _size, render_still, render_video, video_writer_available
-    from gesture_lit.skeleton import joint_roles
 
     if not video_writer_available():
         raise ReportError("the videos need imageio-ffmpeg (pip install imageio-ffmpeg, the video extra)")

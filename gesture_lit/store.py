@@ -31,7 +31,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.atomic import copy_file_atomic, file_lock, write_json_atomic
 from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, CheckpointError, load_run, read_checkpoint
-from gesture_lit.skeleton import map_joints
+from gesture_lit.data.skeleton import map_joints
 
 log = logging.getLogger(__name__)
 

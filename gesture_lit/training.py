@@ -25,6 +25,7 @@ from omegaconf import DictConfig, OmegaConf
 from gesture_lit.atomic import atomic_open, remove_stale_temporaries, write_json_atomic
 from gesture_lit.checkpoint import carry_checkpoints, read_checkpoint
 from gesture_lit.checks import check_integer
+from gesture_lit.data.skeleton import links
 from gesture_lit.eval.evaluate import (
     cached_reference_scores,
     evaluate_model,
@@ -37,7 +38,6 @@ from gesture_lit.eval.table import RUN_FILE, row_name
 from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.base import TrainingDiverged
 from gesture_lit.progress import IterationProgressBar
-from gesture_lit.skeleton import links
 from gesture_lit.store import fit_or_reuse, signature_settings
 
 log = logging.getLogger(__name__)

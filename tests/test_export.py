@@ -5,6 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from gesture_lit.data.bvh import Bvh, BvhJoint, forward_kinematics, load_bvh, resample
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 from gesture_lit.data.synthetic_skeleton import skeleton_joints
 from gesture_lit.export import (
     euler_to_matrix,
@@ -14,7 +15,6 @@ from gesture_lit.export import (
     positions_to_bvh,
     retarget_positions,
 )
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
 # The 11 generated joints under ReActIdle's Blender-style names (the hand is the forearm's End Site).

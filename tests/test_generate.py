@@ -422,7 +422,7 @@ def test_speech_inside_the_training_range_gives_no_warning(tmp_path, capsys):
     features (the check against a scaler fitted on them)."""
     from gesture_lit.coverage import coverage_warning
     from gesture_lit.data.datamodule import MinMaxScaler
-    from gesture_lit.generate import speech_features
+    from gesture_lit.inference import speech_features
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
 
     wav = tone_wav(tmp_path / "speech.wav")
@@ -501,9 +501,9 @@ def test_generate_onto_the_shipped_bvh_characters(tmp_path, capsys, bvh, expecte
     from test_export import nodes_at_rest, rotation_columns
 
     from gesture_lit.checkpoint import load_run
+    from gesture_lit.data.skeleton import map_joints, skeleton_from_data
     from gesture_lit.export import retarget_positions
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
-    from gesture_lit.skeleton import map_joints, skeleton_from_data
 
     path = REAL_DATA / bvh
     if not path.is_file():

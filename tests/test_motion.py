@@ -8,6 +8,7 @@ from matplotlib.figure import Figure
 
 from gesture_lit.data.bvh import resample
 from gesture_lit.data.corpus_truth import MODES
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 from gesture_lit.data.synthetic import generate_corpus, sample_motion
 from gesture_lit.eval.motion import (
     diversity,
@@ -22,7 +23,6 @@ from gesture_lit.eval.motion import (
     speed_histogram_figure,
     total_variation,
 )
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 FPS = 20.0
 J = len(UPPER_BODY_JOINTS)

@@ -8,7 +8,7 @@ from gesture_lit.data import prepare
 from gesture_lit.data.corpus import SyntheticCorpus
 from gesture_lit.data.datamodule import GestureDataModule
 from gesture_lit.data.prepare import FeatureCache, FeatureSettings, extract_utterance, load_features
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 
 TINY = dict(n_train=4, n_dev=2, n_test=2, min_duration_s=2.0, max_duration_s=3.0)
 

@@ -11,8 +11,8 @@ from test_generate import tone_wav
 
 from gesture_lit.checkpoint import load_model, read_checkpoint
 from gesture_lit.data.bvh import load_bvh
+from gesture_lit.data.skeleton import joint_parents, link_lengths
 from gesture_lit.pretrained import SHIPPED_CHECKPOINT, SHIPPED_FACTS, ship
-from gesture_lit.skeleton import joint_parents, link_lengths
 from gesture_lit.training import train
 
 

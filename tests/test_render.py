@@ -9,9 +9,9 @@ import pytest
 from matplotlib.image import imread
 
 from gesture_lit import render
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 from gesture_lit.data.synthetic import sample_motion
 from gesture_lit.render import default_bones, main, render_still, render_video
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 SIZE = (320, 160)
 

@@ -5,10 +5,7 @@ import pytest
 import torch
 
 from gesture_lit.data.bvh import Bvh
-from gesture_lit.data.synthetic import sample_motion
-from gesture_lit.data.synthetic_skeleton import skeleton_joints
-from gesture_lit.models.networks import Generator, SkeletonPose
-from gesture_lit.skeleton import (
+from gesture_lit.data.skeleton import (
     UPPER_BODY_JOINTS,
     bone_length_error,
     joint_parents,
@@ -19,6 +16,9 @@ from gesture_lit.skeleton import (
     skeleton_statistics,
     skeleton_to_data,
 )
+from gesture_lit.data.synthetic import sample_motion
+from gesture_lit.data.synthetic_skeleton import skeleton_joints
+from gesture_lit.models.networks import Generator, SkeletonPose
 
 PLAN = {
     "id": 1,

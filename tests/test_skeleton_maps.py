@@ -11,7 +11,7 @@ from omegaconf import OmegaConf
 from gesture_lit.data.bvh import Bvh, BvhJoint, load_bvh
 from gesture_lit.data.corpus import CorpusSplits, Utterance
 from gesture_lit.data.datamodule import GestureDataModule
-from gesture_lit.skeleton import UPPER_BODY_JOINTS, choose_skeleton, joint_parents, map_joints
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS, choose_skeleton, joint_parents, map_joints
 
 MAPS = OmegaConf.to_container(OmegaConf.load(REPO_ROOT / "conf" / "skeletons.yaml"))
 

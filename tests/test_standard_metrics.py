@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import torch
 
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 from gesture_lit.eval.beats import alignment_score, beat_consistency, motion_beats, speech_onsets
 from gesture_lit.eval.fgd import (
     FgdExtractor,
@@ -21,7 +22,6 @@ from gesture_lit.eval.motion import (
     l1_sample_diversity,
 )
 from gesture_lit.eval.standard import GestureMetrics
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 FPS = 20.0
 # A small extractor: a few seconds of training, enough to order what the tests order.

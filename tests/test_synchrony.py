@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from timed_speech import played_late, stroke_accents, voice, write_wav
 
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 from gesture_lit.eval.beats import beat_consistency, speech_onsets
 from gesture_lit.eval.synchrony import (
     alignment_on_circle,
@@ -16,7 +17,6 @@ from gesture_lit.eval.synchrony import (
     timing_score,
     wrist_beats,
 )
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 FPS = 20.0
 HAND = UPPER_BODY_JOINTS.index("RightHand")

@@ -17,8 +17,8 @@ from gesture_lit.data.corpus_truth import (
     true_mode_distribution,
 )
 from gesture_lit.data.features import extract_prosody
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 from gesture_lit.data.synthetic import F0_LIMITS_HZ, generate_corpus, sample_motion
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 TINY = dict(n_train=4, n_dev=2, n_test=2, min_duration_s=4.0, max_duration_s=6.0, progress=False)
 

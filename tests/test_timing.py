@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 from gesture_lit.data.synthetic import sample_motion
 from gesture_lit.eval.timing import BEAT_WINDOW_S, speech_timing
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 
 def plan(seed: int) -> dict:

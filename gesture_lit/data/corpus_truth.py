@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 
 MODES = ["left_low", "left_high", "right_low", "right_high", "both_low", "both_high"]
 REST = "rest"  # the label `classify_phrase_modes` gives a phrase without an active hand

@@ -28,7 +28,7 @@ from gesture_lit.data.bvh import load_bvh
 from gesture_lit.data.corpus import CorpusSplits, Utterance
 from gesture_lit.data.prepare import FeatureCache, FeatureSettings, load_features
 from gesture_lit.data.segment import SEGMENT_METHODS, segment_bounds
-from gesture_lit.skeleton import (
+from gesture_lit.data.skeleton import (
     choose_skeleton,
     joint_parents,
     map_joints,
@@ -198,7 +198,7 @@ class GestureDataModule(L.LightningDataModule):
         cache_dir: folder of the feature cache.
         joints: BVH node names that form the pose, in the paper's joint order; None: those `skeleton` gives.
         skeleton: with `joints` None, a name of `skeleton_maps` or "auto" (the first map whose names all exist
-            in the first training BVH; see `gesture_lit.skeleton.choose_skeleton`), checked on that file.
+            in the first training BVH; see `gesture_lit.data.skeleton.choose_skeleton`), checked on that file.
         skeleton_maps: {map name: {paper joint: BVH node name}} (conf/skeletons.yaml).
         fps, resample_method, translation_channels, align_tolerance_s, n_mfcc: see `FeatureSettings`.
         batch_size: sequences per random training batch (m in Algorithm 1; 32 in the paper).
@@ -337,7 +337,7 @@ class GestureDataModule(L.LightningDataModule):
         self.scalers: dict[str, MinMaxScaler] = {}
         self.datasets: dict[str, SequenceDataset] = {}
         self.extracted = 0
-        # The BVH hierarchy of the first training file, as data (`gesture_lit.skeleton.skeleton_to_data`):
+        # The BVH hierarchy of the first training file, as data (`gesture_lit.data.skeleton.skeleton_to_data`):
         # the links between the generated joints and the skeleton that exports write; in the checkpoint.
         self.skeleton: dict | None = None
         # Nearest generated ancestor of each pose joint (-1 for a root), from the skeleton; set by `setup`.

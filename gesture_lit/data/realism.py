@@ -107,7 +107,7 @@ def realism_command(cfg) -> list:
 
     from hydra.utils import instantiate
 
-    from gesture_lit.skeleton import joint_roles
+    from gesture_lit.data.skeleton import joint_roles
 
     if cfg.split not in ("train", "dev", "test"):
         raise ValueError(f"split must be train, dev or test, got {cfg.split!r}")

@@ -3,7 +3,7 @@
 `score_samples` is the one scoring function: motions for each generation seed, one per utterance of the split,
 scored by the paper's KDE log-likelihood protocol (`gesture_lit.eval.kde`), the spread between samples drawn
 with different noise (0 for a deterministic model), the squared error to the real poses, the bone-length
-error against the training data's links (`gesture_lit.skeleton`) and the motion measures (speed histograms,
+error against the training data's links (`gesture_lit.data.skeleton`) and the motion measures (speed histograms,
 dynamics, diversity; on the embedded corpus mode coverage and speech timing) and, given a prepared
 `gesture_lit.eval.standard.GestureMetrics`, the field's standard metrics (FGD, beat consistency, L1 diversity,
 CCA) with the timing score against its shift null ("gesture_metrics"). `evaluate_model` generates with
@@ -26,6 +26,7 @@ import torch
 
 from gesture_lit.atomic import write_json_atomic
 from gesture_lit.data.corpus_truth import accent_times, classify_phrase_modes, phrase_intervals
+from gesture_lit.data.skeleton import JOINT_GROUPS, bone_length_error, joint_roles
 from gesture_lit.data.synthetic import sample_motion
 from gesture_lit.eval.kde import average_scores, kde_log_density, kde_log_likelihood, select_bandwidth
 from gesture_lit.eval.motion import (
@@ -37,7 +38,6 @@ from gesture_lit.eval.motion import (
     speed_histogram_figure,
 )
 from gesture_lit.eval.timing import speech_timing
-from gesture_lit.skeleton import JOINT_GROUPS, bone_length_error, joint_roles
 
 log = logging.getLogger(__name__)
 

@@ -10,7 +10,7 @@ in squared feature units (`frechet_distance`). Two feature spaces are reported:
 - **feature space** (`FgdExtractor`): the encoder of a small 1-D convolutional autoencoder of pose windows,
   trained on the *reference corpus's training motion* (plain autoencoder, loss = L1 reconstruction + L1 of the
   frame-to-frame differences, Yoon et al.'s recipe). Its input is a window of `window` frames (34) of unit
-  bone-direction vectors (`bone_directions`: each bone of `gesture_lit.skeleton.UPPER_BODY_CHAINS`, child
+  bone-direction vectors (`bone_directions`: each bone of `gesture_lit.data.skeleton.UPPER_BODY_CHAINS`, child
   minus parent, normalised; 10 bones x 3 = 30 values a frame for the paper's 11 joints), so the distance is
   blind to body size and root position; windows are cut every `stride` (10) frames. Features: `feature_dim`
   (32) numbers per window.
@@ -41,7 +41,7 @@ import torch
 from torch import nn
 
 from gesture_lit.atomic import atomic_open
-from gesture_lit.skeleton import UPPER_BODY_CHAINS, UPPER_BODY_JOINTS
+from gesture_lit.data.skeleton import UPPER_BODY_CHAINS, UPPER_BODY_JOINTS
 
 log = logging.getLogger(__name__)
 

@@ -2,9 +2,9 @@
 
 Poses are (T, 3 J) arrays, joint-major (x0, y0, z0, x1, ...), in file units (centimetres for the synthetic
 corpus), y up, at `fps` frames per second; `joint_names` lists the J joints in column order (default
-`gesture_lit.skeleton.UPPER_BODY_JOINTS`, J = 11, 33 columns). Pure numpy; matplotlib is imported only by the figure function.
+`gesture_lit.data.skeleton.UPPER_BODY_JOINTS`, J = 11, 33 columns). Pure numpy; matplotlib is imported only by the figure function.
 
-- Speed histograms: the speeds of a group of joints (`gesture_lit.skeleton.JOINT_GROUPS`) pooled over every frame of every
+- Speed histograms: the speeds of a group of joints (`gesture_lit.data.skeleton.JOINT_GROUPS`) pooled over every frame of every
   sequence, binned on edges picked from the REAL data (`speed_bins`) so that real and generated histograms
   share one grid; compared by the Hellinger distance (0 identical, 1 disjoint).
 - Dynamics: mean speed, acceleration and jerk magnitudes from finite differences.
@@ -32,7 +32,7 @@ from gesture_lit.data.corpus_truth import (
     phrase_intervals,
     true_mode_distribution,
 )
-from gesture_lit.skeleton import JOINT_GROUPS, UPPER_BODY_JOINTS
+from gesture_lit.data.skeleton import JOINT_GROUPS, UPPER_BODY_JOINTS
 
 SPEED_BIN_PERCENTILE = 99.5  # the last speed edge: this percentile of the real speeds
 

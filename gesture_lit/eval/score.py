@@ -54,7 +54,7 @@ from gesture_lit.data.bvh import load_bvh, resample
 from gesture_lit.data.corpus import TakeuchiCorpus, Utterance
 from gesture_lit.data.features import align, extract_prosody
 from gesture_lit.data.prepare import FeatureSettings, extract_utterance
-from gesture_lit.skeleton import (
+from gesture_lit.data.skeleton import (
     UPPER_BODY_CHAINS,
     choose_skeleton,
     joint_parents,

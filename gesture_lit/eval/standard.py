@@ -38,11 +38,11 @@ from pathlib import Path
 
 import numpy as np
 
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 from gesture_lit.eval.beats import beat_consistency, speech_onsets
 from gesture_lit.eval.fgd import FgdExtractor, FgdSettings, raw_fgd
 from gesture_lit.eval.motion import first_canonical_correlation, l1_diversity, l1_sample_diversity
 from gesture_lit.eval.synchrony import WRISTS, speech_events, timing_score
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 log = logging.getLogger(__name__)
 

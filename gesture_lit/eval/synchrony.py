@@ -81,8 +81,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 from gesture_lit.eval.beats import speech_onsets, speed_minima
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
 
 SIGMA_S = 0.1  # s: the alignment kernel's width (module docstring: why not BC's 0.3 s)
 PROMINENCE = 0.1  # of the utterance's peak wrist speed: a smaller dip is not a beat

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from gesture_lit.data.corpus_truth import ACTIVE_WRIST_HEIGHT, phrase_intervals, wrist_heights
-from gesture_lit.skeleton import UPPER_BODY_JOINTS
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 
 BEAT_WINDOW_S = 0.4  # seconds either side of an accent searched for its stroke; also the error if none
 

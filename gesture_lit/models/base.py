@@ -7,7 +7,7 @@ generates the dev split with fixed noise and logs, in original units (the data m
 - `val/noise_spread`: mean distance between two generations of the same utterance with different noise
   (0 for a deterministic model), in file units per value;
 - `val/bone_error_mean`, `val/bone_error_p95`: per-link length error against the training data's links
-  (`gesture_lit.skeleton.bone_length_error`), file units;
+  (`gesture_lit.data.skeleton.bone_length_error`), file units;
 - `val/fgd`, `val/fgd_raw`, `val/bc`, `val/timing`: FGD (extractor features and raw windows), beat
   consistency and the timing score against its shift null (`gesture_lit.eval.standard`), where the training script gave the model a prepared `gesture_metrics`
   (cheap: the extractor is trained once before training and cached);
@@ -35,9 +35,9 @@ import lightning as L
 import torch
 
 from gesture_lit.data.batches import length_mask
+from gesture_lit.data.skeleton import bone_length_error
 from gesture_lit.eval.evaluate import sample_distances, speech_energies, speech_pitches
 from gesture_lit.eval.kde import kde_log_likelihood
-from gesture_lit.skeleton import bone_length_error
 
 
 class TrainingDiverged(RuntimeError):
@@ -162,8 +162,8 @@ class GestureModule(L.LightningModule):
         experiment = getattr(self.logger, "experiment", None)
         if experiment is None or not hasattr(experiment, "add_figure"):
             return
+        from gesture_lit.data.skeleton import joint_roles
         from gesture_lit.eval.plots import wrist_height_figure
-        from gesture_lit.skeleton import joint_roles
 
         length = int(out["lengths"][0])
         generated = datamodule.unscale_motion(out["generated"][0, :length].double()).numpy()

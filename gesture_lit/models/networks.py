@@ -21,8 +21,8 @@ import torch.nn.functional as F
 from torch import nn
 
 from gesture_lit.data.batches import length_mask
+from gesture_lit.data.skeleton import topological_order
 from gesture_lit.models.lstm import MaskedBiLSTM
-from gesture_lit.skeleton import topological_order
 
 LEAKY_SLOPE = 0.01
 
@@ -61,7 +61,7 @@ class SkeletonPose(nn.Module):
     Positions follow by forward kinematics down the links (world-frame offsets), in file units, and are then
     scaled as the data is (`scale_centre`, `scale_half`: the motion scaler).
 
-    Args (file units, plain lists as `gesture_lit.skeleton.skeleton_statistics` gives them):
+    Args (file units, plain lists as `gesture_lit.data.skeleton.skeleton_statistics` gives them):
         in_dim: features per frame.
         parents: (J,) nearest generated ancestor of each joint, -1 for a root.
         root_min, root_max: (n_roots, 3); link_min, link_max: (n_links,);
