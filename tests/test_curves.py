@@ -61,16 +61,17 @@ def test_the_command_writes_the_figure_and_labels_runs_by_row(tmp_path, capsys):
     write_run(b, [-3000.0, -200.0], [3.0, 1.0])
     assert run_label(a) == "Unrolled-CGAN*" and run_label(b) == "b"
     out = tmp_path / "figs" / "curves.png"
-    assert main([str(a), str(b), "--out", str(out)]) == 0
+    assert main([f"runs=[{a},{b}]", f"out={out}"]) == 0
     assert out.stat().st_size > 1000
-    printed = capsys.readouterr().out
-    assert "Unrolled-CGAN*: best dev KDE -70.0 at iteration 200, last -90.0" in printed
+    printed = capsys.readouterr()
+    assert printed.out.strip() == str(out)  # stdout: the file written, as every command's
+    assert "Unrolled-CGAN*: best dev KDE -70.0 at iteration 200, last -90.0" in printed.err
     figure = learning_curve_figure({"x": read_scalars(a)})
     assert [len(axis.lines) for axis in figure.axes] == [1, 1]
 
 
 def test_a_folder_without_logs_is_one_error(tmp_path, capsys):
-    assert main([str(tmp_path)]) == 2
+    assert main([f"runs={tmp_path}"]) == 2
     assert "no TensorBoard event file" in capsys.readouterr().err
 
 
@@ -92,5 +93,6 @@ def test_the_discriminator_figure_has_a_panel_per_run_with_its_three_curves(tmp_
     assert [len(axis.lines) - 1 for axis in visible] == [3, 1]  # each panel also draws the 0.5 line
     out = tmp_path / "d.png"
     assert (
-        main([str(tmp_path / "a"), "--discriminator", "--out", str(out)]) == 0 and out.stat().st_size > 1000
+        main([f"runs=[{tmp_path / 'a'}]", "discriminator=true", f"out={out}"]) == 0
+        and out.stat().st_size > 1000
     )

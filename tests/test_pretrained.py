@@ -107,3 +107,18 @@ def test_shipping_takes_the_runs_plain_settings_and_refuses_a_resolvers(tmp_path
         ValueError, match=r"config.yaml: model.F is '\$\{oc.env:HOME\}', not a value of the run"
     ):
         evaluation_settings(run)
+
+
+def test_the_shipping_command_refuses_an_unfinished_run_in_one_line(tmp_path, capsys):
+    """`python -m gesture_lit.pretrained run=<folder>` is a Hydra app: a run that has not finished (no
+    metrics.json) is one line and exit status 2, and the shipped files stay as they were."""
+    from gesture_lit.pretrained import main
+
+    before = SHIPPED_FACTS.read_bytes()
+    (tmp_path / "run").mkdir()
+    assert main([f"run={tmp_path / 'run'}"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("pretrained: ") and "metrics.json" in line
+    assert main([]) == 2 and "run=<finished run folder> is required" in capsys.readouterr().err
+    assert main([f"run={tmp_path / 'run'}", "which=middle"]) == 2
+    assert SHIPPED_FACTS.read_bytes() == before

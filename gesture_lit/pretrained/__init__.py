@@ -7,12 +7,14 @@
 
 To replace it with another run's model (a maintainer's step, then commit both files):
 
-    python -m gesture_lit.pretrained <run folder> [--which last|best]   (default: the evaluated checkpoint)
+    python -m gesture_lit.pretrained run=<run folder> [which=last|best]   (default: the evaluated checkpoint)
+
+A Hydra app on conf/pretrained.yaml (`--help`; exit status as `gesture_lit.command`'s: 2 for a run that cannot
+be shipped).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import re
 import sys
@@ -102,23 +104,30 @@ def ship(
     return checkpoint, facts_path
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m gesture_lit.pretrained", description=__doc__.split("\n")[0]
-    )
-    parser.add_argument("run_folder", type=Path, help="a finished run folder (metrics.json, checkpoints/)")
-    parser.add_argument(
-        "--which", choices=("last", "best"), default=None, help="default: the one the run's metrics came from"
-    )
-    args = parser.parse_args(argv)
+class ShipError(ValueError):
+    """A run that cannot be shipped: not finished, not ok, no checkpoint; the message names it."""
+
+
+def ship_command(cfg) -> list[Path]:
+    """`ship` the run `cfg.run` (conf/pretrained.yaml); returns the two files written."""
+    from omegaconf import OmegaConf
+
+    if OmegaConf.is_missing(cfg, "run"):
+        raise ShipError("run=<finished run folder> is required")
+    if cfg.which not in (None, "last", "best"):
+        raise ShipError(f"which must be last, best or null, got {cfg.which!r}")
     try:
-        paths = ship(args.run_folder, args.which)
+        return list(ship(Path(str(cfg.run)), cfg.which))
     except (OSError, ValueError) as error:
-        print(f"pretrained: {error}", file=sys.stderr)
-        return 2
-    for path in paths:
-        print(f"{path} ({path.stat().st_size / 1e6:.2f} MB)")
-    return 0
+        raise ShipError(str(error)) from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line; returns the exit status (see `gesture_lit.command`)."""
+    from gesture_lit.command import command_app, run_app
+
+    app = command_app("pretrained", ship_command, (ShipError,), 2, "nothing shipped")
+    return run_app(app, argv)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""python -m gesture_lit.pretrained <run folder>: see the package docstring."""
+"""python -m gesture_lit.pretrained run=<run folder>: see the package docstring."""
 
 import sys
 
