@@ -9,7 +9,7 @@ defaults:
 task_name: table
 
 # The folders to read (required): a folder, or a list of them ('sweeps=[a,b]'); every job folder under each
-# (a folder holding .hydra/overrides.yaml, at any depth) is read, so a sweeps/table1.py --out folder reads whole.
+# (a folder holding .hydra/overrides.yaml, at any depth) is read, so a sweeps/table1.py out= folder reads whole.
 sweeps: ???
 # Where table1.md and table1.csv go. null: the first of `sweeps`.
 out: null

@@ -57,10 +57,11 @@ def run_table1_script(arguments: list[str], tmp_path: Path, timeout: float = 600
     import sys
 
     out = tmp_path / "out"
-    command = [sys.executable, str(REPO_ROOT / "sweeps" / "table1.py"), *arguments, "--out", str(out)]
+    command = [sys.executable, str(REPO_ROOT / "sweeps" / "table1.py"), *arguments, f"out={out}"]
     command += [f"paths.log_dir={tmp_path / 'logs'}", f"paths.cache_dir={tmp_path / 'cache'}"]
     env = dict(os.environ, OMP_NUM_THREADS="1")
     result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=timeout)
     assert result.returncode == 0, result.stderr[-3000:]
-    assert "total wall time" in result.stdout
+    assert "total wall time" in result.stderr
+    assert result.stdout.split() == [str(out / "table1.md"), str(out / "table1.csv")]  # the files written
     return out

@@ -91,7 +91,7 @@ def test_the_slurm_config_writes_the_sbatch_settings_it_names(tmp_path):
 
 @pytest.mark.slow
 def test_a_tiny_table1_through_the_submitit_launcher(tmp_path):
-    """`python sweeps/table1.py hydra/launcher=submitit_local seed=0 experiment=tiny --no-ablations`, with the
+    """`python sweeps/table1.py hydra/launcher=submitit_local seed=0 experiment=tiny ablations=false`, with the
     baseline made to fail (a setting only it checks): the job folders, the failed job's record and the table
     are those of the joblib and basic launchers, and submitit's logs lie in the sweep folders."""
     arguments = [
@@ -100,7 +100,7 @@ def test_a_tiny_table1_through_the_submitit_launcher(tmp_path):
         "seed=0",
         "experiment=tiny",
     ]
-    arguments += ["--no-ablations", "baseline.autoencoder_iterations=-1"]  # the GAN jobs never read it
+    arguments += ["ablations=false", "baseline.autoencoder_iterations=-1"]  # the GAN jobs never read it
     out = run_table1_script(arguments, tmp_path, timeout=900)
 
     jobs = {

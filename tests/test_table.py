@@ -286,9 +286,8 @@ def test_sweep_script_dry_run_prints_both_sweeps_with_the_overrides(tmp_path):
     command = [
         sys.executable,
         "sweeps/table1.py",
-        "--dry-run",
-        "--out",
-        str(out),
+        "dry_run=true",
+        f"out={out}",
         "experiment=tiny",
         "seed=3",
     ]
@@ -320,15 +319,25 @@ def test_sweep_script_defaults_seed_and_rejects_overrides_it_sets(tmp_path, caps
     assert all(
         cmd[-2:] == ["seed=0,1,2,3,4", f"hydra.sweep.dir={tmp_path / name}"] for name, _, cmd in commands
     )
+    assert all(cmd[-2] == "seed=1,2" for _, _, cmd in script.sweep_commands(tmp_path, [], seeds=[1, 2]))
     assert [name for name, _, _ in script.sweep_commands(tmp_path, [], ablations=False)] == [
         "models",
         "proposed",
     ]
     assert script.hydra_value(tmp_path / "a,b") == f"'{tmp_path / 'a,b'}'"  # a comma would make a sweep
-    with pytest.raises(SystemExit) as exit_info:
-        script.main(["--dry-run", "model=cgan"])
-    assert exit_info.value.code == 2
-    assert "model=cgan" in capsys.readouterr().err
+    # what goes on to train.py: the command line's train.py overrides and the launcher's, not its own keys
+    task = ["experiment=tiny", "out=/x", "seeds=[0]", "dry_run=true", "ablations=false", "seed=2"]
+    hydra = ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "hydra.mode=RUN"]
+    assert script.passed_on(task, hydra) == [
+        "experiment=tiny",
+        "seed=2",
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+    ]
+    assert script.main(["dry_run=true", "model=cgan"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()[-1:]
+    assert line.startswith("table1: model=cgan: set by the Table 1 sweeps themselves")
+    assert script.main(["dry_run=true", "modle=cgan"]) == 1  # Hydra's own report: no such key of train.py
 
 
 def fake_train(returncode, write):
@@ -348,18 +357,20 @@ def fake_train(returncode, write):
 def test_sweep_script_aggregates_both_sweeps(tmp_path, monkeypatch, capsys):
     script = load_sweep_script()
     monkeypatch.setattr(script.subprocess, "run", fake_train(returncode=1, write=True))  # a job failed
-    assert script.main(["--out", str(tmp_path), "experiment=tiny"]) == 0
+    assert script.main([f"out={tmp_path}", "experiment=tiny"]) == 0
     named = {r["row"]: r for r in csv.DictReader(open(tmp_path / "table1.csv", newline=""))}
     assert float(named["Unrolled-CGAN*"]["kde_mean"]) == -5.0
     assert float(named["Proposed (F=40)**"]["kde_mean"]) == -5.0
     assert named["CGAN*"]["status"].startswith("missing")
-    assert "total wall time" in capsys.readouterr().out
+    printed = capsys.readouterr()
+    assert "total wall time" in printed.err
+    assert printed.out.split() == [str(tmp_path / "table1.md"), str(tmp_path / "table1.csv")]
 
 
 def test_sweep_script_fails_when_a_sweep_cannot_run(tmp_path, monkeypatch):
     script = load_sweep_script()
     monkeypatch.setattr(script.subprocess, "run", fake_train(returncode=1, write=False))
-    assert script.main(["--out", str(tmp_path), "modle=cgan"]) == 1
+    assert script.main([f"out={tmp_path}", "experiment=tiny"]) == 2
     assert not (tmp_path / "table1.md").exists()
 
 
