@@ -12,7 +12,7 @@ Hyper-parameters a checkpoint stores under an old name are read under today's (`
 
 `load_run` is the one loader of a trained run (used by `train.py`'s trained-model store and by
 `generate.py`): the model with a run's evaluation settings applied, and what generation needs beside it.
-A new model class is added to `MODEL_CLASSES` (one line) beside its module and config.
+A new model class is in `MODEL_CLASSES` by being defined (`gesture_lit.models.base`).
 
 `write_generation_checkpoint` writes the part of a training checkpoint that generation needs (no
 discriminator, no optimizer states): the shipped model (`gesture_lit/pretrained/`) is one.
@@ -30,14 +30,11 @@ from lightning.pytorch.plugins.io import TorchCheckpointIO
 
 from gesture_lit.atomic import atomic_open
 from gesture_lit.data.datamodule import MinMaxScaler
-from gesture_lit.models.baseline import BaselineModule
-from gesture_lit.models.gan import GanModule
 
-# The model classes a checkpoint may name (the run config's model._target_).
-MODEL_CLASSES = {
-    "gesture_lit.models.gan.GanModule": GanModule,
-    "gesture_lit.models.baseline.BaselineModule": BaselineModule,
-}
+# The model classes a checkpoint may name (the run config's model._target_): every GestureModule subclass
+# defined, the package's own by these imports.
+from gesture_lit.models import baseline, gan  # noqa: F401
+from gesture_lit.models.base import MODEL_CLASSES
 
 # Model arguments that change how a trained model generates, not what was trained: a run may set them anew.
 EVALUATION_MODEL_KEYS = ("eval_noise", "F", "p_repeat")

@@ -34,7 +34,7 @@ from gesture_lit.eval.evaluate import (
     reference_bandwidth,
     speed_histogram_figures,
 )
-from gesture_lit.eval.table import RUN_FILE, row_name
+from gesture_lit.eval.table import RUN_FILE
 from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.base import TrainingDiverged
 from gesture_lit.progress import IterationProgressBar
@@ -168,22 +168,9 @@ def final_train_stats(trainer: L.Trainer) -> dict:
 
 
 def table_row(cfg: DictConfig) -> str:
-    """The Table 1 row a run scores (`gesture_lit.eval.table.row_name`), from its model config: the class's
-    `is_generative` and the arguments the model is built with (`cfg.model`, so the row is known before any data
-    work, `RUN_FILE`)."""
-    if not get_class(cfg.model._target_).is_generative:
-        return row_name(False, False, False)
-    hp = cfg.model
-    unrolled = (hp.get("unroll_steps") or 0) > 0
-    variating = hp.get("eval_noise") == "variating"
-    return row_name(
-        True,
-        unrolled,
-        variating,
-        hp.get("F"),
-        hp.get("unroll_style", "paper"),
-        hp.get("train_noise") == "variating",
-    )
+    """The Table 1 row a run scores, named by its model class (`GestureModule.table_row`) from the arguments it
+    is built with (`cfg.model`): known before any data work (`RUN_FILE`)."""
+    return get_class(cfg.model._target_).table_row(cfg.model)
 
 
 class ResumeError(ValueError):

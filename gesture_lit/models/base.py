@@ -16,12 +16,14 @@ generates the dev split with fixed noise and logs, in original units (the data m
 Iterations: under manual optimization Lightning's `global_step` counts every optimizer step, so a model
 declares `steps_per_iteration` and the training script converts an iteration budget into trainer steps.
 
-Where a new model goes: one module in `gesture_lit/models/` with a subclass of `GestureModule` (its networks,
-losses, `training_step`, `generate`, and `noise_for` if it takes noise; `speech_dim` and `pose_dim` arrive
-from the data, `gesture_lit.training.build_model`), and one config `conf/model/<name>.yaml` naming the class
-(`_target_`) with its arguments. With them go two one-line entries: the class in
-`gesture_lit.checkpoint.MODEL_CLASSES` (the allow-list of classes a checkpoint may name) and the config in
-`gesture_lit.eval.table.MODEL_CONFIGS` (which Table 1 row it scores).
+Where a new model goes: one module with a subclass of `GestureModule` (its networks, losses, `training_step`,
+`generate`, `noise_for` if it takes noise, and its Table 1 row: `row`, or `table_row` where the arguments name
+it; `speech_dim` and `pose_dim` arrive from the data, `gesture_lit.training.build_model`), and one config
+`conf/model/<name>.yaml` naming the class (`_target_`) with its arguments. Defining the subclass registers it
+in `MODEL_CLASSES`, the allow-list of classes a checkpoint may name (`gesture_lit.checkpoint`); nothing else is
+edited. The package's own models live in `gesture_lit/models/` and are imported (so registered) by
+`gesture_lit.checkpoint`; tests/toy_model.py is a model from outside the package, trained, evaluated and
+tabled by tests/test_registry.py.
 
 Where a new metric goes: a measure of the test split into `gesture_lit.eval.evaluate.score_samples` (or the
 motion measures it calls, `motion_measures`), which scores every model and every reference row alike; a
@@ -44,11 +46,28 @@ class TrainingDiverged(RuntimeError):
     """A loss or parameter became NaN or infinite."""
 
 
+# Every subclass of GestureModule, by its import path ("gesture_lit.models.gan.GanModule", the `_target_` of its
+# config): the allow-list of classes a checkpoint may name. A class enters it by being defined.
+MODEL_CLASSES: dict[str, type[GestureModule]] = {}
+
+
 class GestureModule(L.LightningModule):
     """Base class; see the module docstring."""
 
     is_generative: bool = True
     steps_per_iteration: int = 1
+    # The Table 1 row this model scores (`table_row`); None: the class name.
+    row: str | None = None
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        MODEL_CLASSES[f"{cls.__module__}.{cls.__qualname__}"] = cls
+
+    @classmethod
+    def table_row(cls, hparams) -> str:
+        """The Table 1 row of the model built with the arguments `hparams` (its config's `model` section, a
+        mapping): `row`, else the class name. A model whose arguments change its row overrides this."""
+        return cls.row or cls.__name__
 
     def __init__(self, figure_every: int = 1, validation_seed: int = 1234):
         super().__init__()

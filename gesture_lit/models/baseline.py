@@ -193,6 +193,7 @@ class BaselineModule(GestureModule):
     """
 
     is_generative = False
+    row = "Baseline"
     steps_per_iteration = 1  # optimizer steps (global_step increments) per training iteration
 
     def __init__(

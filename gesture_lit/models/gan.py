@@ -55,6 +55,7 @@ import torch
 import torch.nn.functional as F
 
 from gesture_lit.data.batches import length_mask, masked_mean, split_batch
+from gesture_lit.eval.table import row_name
 from gesture_lit.models.base import GestureModule
 from gesture_lit.models.networks import Discriminator, Generator
 from gesture_lit.noise import make_noise
@@ -127,6 +128,20 @@ class GanModule(GestureModule):
             (`pose_statistics["velocity_std"]`).
         figure_every, validation_seed: see `GestureModule`.
     """
+
+    @classmethod
+    def table_row(cls, hparams) -> str:
+        """The row of `row_name` these arguments score: CGAN* / Unrolled-CGAN* with one noise vector per
+        sequence, Proposed (F=<F>)** with variating noise, and the ablation rows (unroll_style, train_noise)."""
+        unrolled = (hparams.get("unroll_steps") or 0) > 0
+        return row_name(
+            True,
+            unrolled,
+            hparams.get("eval_noise") == "variating",
+            hparams.get("F"),
+            hparams.get("unroll_style", "paper"),
+            hparams.get("train_noise") == "variating",
+        )
 
     def __init__(
         self,
