@@ -104,8 +104,8 @@ def test_multirun_sweep_over_noise_chunk_length(tmp_path, shared_cache):
     assert result.returncode == 0, result.stderr[-3000:]
     metrics = sorted(tmp_path.glob("multiruns/*/*/*/metrics.json"))
     assert [p.parent.name for p in metrics] == [
-        "0_noise.F=20,experiment=tiny",
-        "1_noise.F=30,experiment=tiny",
+        "0_experiment=tiny,noise.F=20",
+        "1_experiment=tiny,noise.F=30",
     ]
     runs = [json.loads(path.read_text()) for path in metrics]
     assert [run["row"] for run in runs] == ["Proposed (F=20)**", "Proposed (F=30)**"]
