@@ -57,7 +57,7 @@ def test_ship_writes_a_generation_checkpoint_that_loads(tmp_path, shared_cache):
         )
     )
     (run / ".hydra").mkdir(exist_ok=True)
-    (run / ".hydra" / "overrides.yaml").write_text("- experiment=tiny\n")
+    (run / ".hydra" / "overrides.yaml").write_text("- experiment=tiny\n- paths.log_dir=/somewhere\n")
     metrics = json.loads((run / "metrics.json").read_text())
     (run / "metrics.json").write_text(json.dumps({**metrics, "status": "failed"}))
     with pytest.raises(ValueError, match="not shipping"):

@@ -23,6 +23,9 @@ from pathlib import Path
 SHIPPED_CHECKPOINT = Path(__file__).with_name("default.ckpt")
 SHIPPED_FACTS = Path(__file__).with_name("default.json")
 
+# Overrides that say where a run wrote, not what it trained: left out of the shipped command.
+WHERE_OVERRIDES = ("task_name=", "paths.")
+
 # What of a run's metrics.json the facts keep.
 FACT_KEYS = ("row", "model", "seed", "iterations", "fit_seconds", "test", "ground_truth", "references")
 
@@ -95,8 +98,9 @@ def ship(
         source, source_name = stored, f"the evaluated checkpoint of {trained_in}"
     write_generation_checkpoint(source, checkpoint, evaluation_settings(run_folder))
     facts = {
-        # task_name only names the run folder: the command that trains the same model leaves it out.
-        "command": " ".join(["python train.py", *(o for o in overrides if not o.startswith("task_name="))]),
+        # task_name and paths.* only say where the run wrote (the corpus enters the training relative to
+        # paths.cache_dir): the command that trains the same model leaves them out.
+        "command": " ".join(["python train.py", *(o for o in overrides if not o.startswith(WHERE_OVERRIDES))]),
         "checkpoint": source_name,
         **{k: metrics[k] for k in FACT_KEYS if k in metrics},
     }
