@@ -18,5 +18,5 @@ hydra:
   help:
     header: |
       python -m gesture_lit.pretrained run=<run folder>: the run's model becomes the shipped one.
-        python -m gesture_lit.pretrained run=outputs/runs/<date>/<time>_seed=0
+        python -m gesture_lit.pretrained "run='outputs/runs/<date>/<time>_seed=0'"   # quoted: the name holds =
         python -m gesture_lit.pretrained run=<run> which=best
