@@ -8,6 +8,9 @@ defaults:
   # the checkpoint's. Only the kind is taken from conf/noise/: F and p_repeat below stay the checkpoint's
   # unless given.
   - noise: null
+  # Algorithm 2's own settings (conf/noise/variating.yaml), used where noise=variating asks a model trained with
+  # one vector per sequence (which records no F or p_repeat) for variating noise and none are given.
+  - /noise@algorithm2: variating
   - /skeletons@skeleton_maps   # conf/skeletons.yaml: every skeleton map, as skeleton_maps (for `skeleton`)
   - _self_
 
@@ -24,8 +27,9 @@ outputs: ${paths.log_dir}   # where ckpt=null looks for runs
 # The speech (required): a WAV file (any sample rate, mono or stereo), or a folder: every .wav in it, sorted.
 audio: ???
 noise:
-  F: null            # chunk length in frames of variating noise (Algorithm 2); null: the checkpoint's
-  p_repeat: null     # probability that a chunk repeats the previous chunk's vector; null: the checkpoint's
+  # null: the checkpoint's; for a model trained with one vector per sequence, algorithm2's (above)
+  F: null            # chunk length in frames of variating noise (Algorithm 2)
+  p_repeat: null     # probability that a chunk repeats the previous chunk's vector
 seed: 0              # sample k uses generation seed seed + k, a draw of its own per speech file (noise_seed)
 samples: 3           # samples per speech file
 # Folder of the samples. null: ${paths.log_dir}/generated/<wav name>, in a multirun the job's own folder; in a

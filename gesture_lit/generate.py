@@ -291,6 +291,12 @@ def run(cfg: DictConfig) -> list[Path]:
 
     try:
         model, config, scalers, skeleton = load_run(checkpoint, eval_noise=kind, F=F, p_repeat=p_repeat)
+        stored = getattr(model, "hparams", {})
+        if kind == "variating" and None in (stored.get("F", 0), stored.get("p_repeat", 0)):
+            # trained with one vector per sequence, it records no F or p_repeat: Algorithm 2's own settings
+            F = F if F is not None else int(cfg.algorithm2.F)
+            p_repeat = p_repeat if p_repeat is not None else float(cfg.algorithm2.p_repeat)
+            model, config, scalers, skeleton = load_run(checkpoint, eval_noise=kind, F=F, p_repeat=p_repeat)
     except CheckpointError as error:
         raise GenerateError(str(error)) from None
     given = {"noise": kind, "noise.F": F, "noise.p_repeat": p_repeat}

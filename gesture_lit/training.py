@@ -61,16 +61,25 @@ def record_failure(output_dir: Path, error: BaseException) -> None:
 
 
 def build_datamodule(cfg: DictConfig):
+    """The data module of `cfg.data`, prepared and set up. An iteration draws as many training batches as the
+    model of `cfg.model` asks for (`GestureModule.batches_per_iteration_of`)."""
     # One epoch per dev evaluation unless set: checkpoints are then written at epoch ends, where a resumed run
     # picks up exactly (a new epoch, its batches seeded by the epoch number).
     iterations_per_epoch = cfg.data.get("iterations_per_epoch") or int(cfg.trainer.val_check_interval)
-    datamodule = instantiate(cfg.data, iterations_per_epoch=iterations_per_epoch)
+    batches_per_iteration = get_class(cfg.model._target_).batches_per_iteration_of(cfg.model)
+    datamodule = instantiate(
+        cfg.data, iterations_per_epoch=iterations_per_epoch, batches_per_iteration=batches_per_iteration
+    )
     datamodule.prepare_data()
     datamodule.setup()
-    # The BVH nodes chosen (data.joints, or data.skeleton's map) go into the run's config, so the checkpoint,
-    # the trained-model signature and generate.py see the names trained on.
-    cfg.data.joints = list(datamodule.settings.joints)
     return datamodule
+
+
+def with_chosen_joints(cfg: DictConfig, datamodule) -> DictConfig:
+    """A copy of `cfg` whose `data.joints` names the BVH nodes the data module chose (`data.joints`, or
+    `data.skeleton`'s map): the config the checkpoint stores, so the trained-model signature and generate.py
+    see the names trained on. `cfg` itself stays as composed."""
+    return OmegaConf.merge(cfg, {"data": {"joints": list(datamodule.settings.joints)}})
 
 
 def build_model(cfg: DictConfig, datamodule):
@@ -263,7 +272,6 @@ def fit(cfg: DictConfig, datamodule, output_dir: Path, gesture_metrics=None, res
         model = build_model(cfg, datamodule)
         model.lr_scale = lr_factor ** len(rollbacks)
         model.gesture_metrics = gesture_metrics
-        datamodule.batches_per_iteration = getattr(model, "batches_per_iteration", 1)
         trainer = build_trainer(cfg, model, output_dir)
         try:
             trainer.fit(model, datamodule=datamodule, ckpt_path=ckpt_path)
@@ -447,6 +455,7 @@ def train(cfg: DictConfig) -> dict:
     started = time.time()
 
     datamodule = build_datamodule(cfg)
+    cfg = with_chosen_joints(cfg, datamodule)
     log.info("data: %s", datamodule.summary())
     if datamodule.segments:  # data.segment: where each take was cut
         write_json_atomic(output_dir / "segments.json", datamodule.segments)

@@ -151,7 +151,9 @@ def table1(cfg: DictConfig) -> list[Path]:
     for name, sweep_dir, command in commands:
         print(f"[table1] sweep {name}: {shlex.join(command)}", file=sys.stderr, flush=True)
         try:
-            completed = subprocess.run(command, cwd=REPO_ROOT)
+            # the sweeps' own output (train.py's log) goes to this process's stderr (file descriptor 2): stdout
+            # is for the paths written
+            completed = subprocess.run(command, cwd=REPO_ROOT, stdout=2)
         except OSError as error:
             raise Table1Error(f"sweep {name} could not start: {error}") from None
         if completed.returncode != 0:

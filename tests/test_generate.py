@@ -442,7 +442,7 @@ ARCTIC_OUTSIDE = {
 }
 
 
-def test_the_coverage_command_gives_the_readme_figures_on_the_cmu_arctic_recordings(capsys):
+def test_the_coverage_command_gives_the_shipped_models_figures_on_the_cmu_arctic_recordings(capsys):
     from conftest import REAL_DATA
 
     from gesture_lit.coverage import main as coverage_main
@@ -460,7 +460,7 @@ def test_the_coverage_command_gives_the_readme_figures_on_the_cmu_arctic_recordi
     assert measured == ARCTIC_OUTSIDE
     assert coverage_main([f"audio={folder}"]) == 0
     out = capsys.readouterr().out
-    assert "all 2 recordings (140 frames): energy 0.0 % (0 %)" in out and "d_f0 1.4 % (8 %)" in out
+    assert "all 2 recordings (140 frames): energy 0.0 % (0 %)" in out and "d_f0 1.4 % (6 %)" in out
     # issue 16: at most 2 % of the real speech's frames outside the training range, for every feature
     assert max(pooled(rows).outside.values()) <= 0.02
     assert coverage_main([f"audio={folder / 'missing.wav'}"]) == 2

@@ -343,7 +343,7 @@ def test_sweep_script_defaults_seed_and_rejects_overrides_it_sets(tmp_path, caps
 def fake_train(returncode, write):
     """A stand-in for subprocess.run of train.py -m: writes one job per sweep into its hydra.sweep.dir."""
 
-    def run(command, cwd):
+    def run(command, cwd, stdout=None):
         sweep_dir = REPO_ROOT / command[-1].partition("=")[2]
         if write:
             name = "unrolled" if "model=baseline,cgan,unrolled_cgan" in command else "proposed"
@@ -527,3 +527,25 @@ def test_fgd_and_bc_are_paired_with_fgd_lower_is_better(tmp_path):
     assert found["FGD"].differences == [-20.0, -19.0, -18.0, -17.0, -16.0]
     assert found["FGD"].verdict == "Unrolled-CGAN* better"
     assert found["BC"].mean == pytest.approx(0.2) and found["BC"].verdict == "Unrolled-CGAN* better"
+
+
+def test_a_measure_registered_once_gets_its_column_header_and_paired_difference(tmp_path, monkeypatch):
+    """A new measure is one `Measure` entry (gesture_lit.eval.measures): nothing else in the table is edited."""
+    from gesture_lit.eval import measures
+
+    added = measures.Measure("hold_speed", ("motion", "hold_speed"), "hold speed (cm/s)", "hold speed", False)
+    monkeypatch.setattr(measures, "MEASURES", [*measures.MEASURES, added])
+    for seed in range(5):
+        for job, (row, override, speed) in enumerate(
+            [("Unrolled-CGAN*", "model=unrolled_cgan", 10.0), ("CGAN*", "model=cgan", 14.0 + seed)]
+        ):
+            metrics = metrics_for(row, -100.0, seed=seed, motion={"hold_speed": speed})
+            write_job(tmp_path, 2 * seed + job, [override, f"seed={seed}"], metrics)
+    jobs = collect_jobs(tmp_path)
+    rows = row_by_name(table_rows(jobs))
+    assert rows["CGAN*"]["hold_speed"] == pytest.approx(16.0) and rows["Unrolled-CGAN*"]["hold_speed"] == 10.0
+    found = next(d for d in table.paired_differences(jobs) if d.measure == "hold speed")
+    assert found.differences == [-4.0, -5.0, -6.0, -7.0, -8.0]
+    assert found.verdict == "Unrolled-CGAN* better"  # lower is better for this one
+    markdown = format_markdown(table_rows(jobs), jobs)
+    assert "hold speed (cm/s)" in markdown and "| Unrolled-CGAN* - CGAN* | hold speed | -6 |" in markdown

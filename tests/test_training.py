@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 from conftest import compose_config, run_train_script
+from omegaconf import OmegaConf
 
 from gesture_lit.training import train
 
@@ -415,3 +416,22 @@ def test_a_references_cache_entry_that_is_not_scores_is_reported_and_scored_agai
         evaluate.cached_reference_scores(cache, datamodule, "test", [0, 1], 0.5) == good
     )  # a good one: read
     assert len(computed) == len(bad_entries)
+
+
+def test_the_data_reaches_the_model_one_way_and_nothing_writes_back_into_the_config(tmp_path, shared_cache):
+    """The data module draws the batches the model's Algorithm 1 asks for from the start (no value pushed back
+    into it after the model is built), and the joints it chose go into a copy of the config, not into `cfg`."""
+    from conftest import compose_config
+
+    from gesture_lit.training import build_datamodule, build_model, with_chosen_joints
+
+    cfg = compose_config(["experiment=tiny", "data.progress=false"], tmp_path, shared_cache)
+    composed = OmegaConf.to_container(cfg)
+    datamodule = build_datamodule(cfg)
+    model = build_model(cfg, datamodule)
+    assert model.hparams.unroll_steps > 0 and model.hparams.unroll_style == "paper"
+    assert datamodule.batches_per_iteration == model.batches_per_iteration == model.hparams.unroll_steps + 1
+    chosen = with_chosen_joints(cfg, datamodule)
+    assert list(chosen.data.joints) == list(datamodule.settings.joints) and len(chosen.data.joints) == 11
+    assert OmegaConf.to_container(cfg) == composed  # cfg as composed: nothing written back
+    assert composed["data"]["joints"] != list(datamodule.settings.joints)

@@ -9,7 +9,8 @@ dynamics, diversity; on the embedded corpus mode coverage and speech timing) and
 CCA) with the timing score against its shift null ("gesture_metrics"). `evaluate_model` generates with
 a model and scores; `reference_scores` scores what brackets a model (the corpus's true sampler, and real
 motion assigned to the wrong speech; `cached_reference_scores` keeps them per data and settings). A new metric
-goes into `score_samples` (or `motion_measures`) and is then reported for every model and reference. `sample_distances` (squared error, noise and real spread) is
+goes into `score_samples` (or `motion_measures`) and is then reported for every model and reference;
+its entry in `gesture_lit.eval.measures.MEASURES` puts it into Table 1. `sample_distances` (squared error, noise and real spread) is
 shared with dev-set validation (`gesture_lit.models.base`), so both compute them alike.
 """
 
@@ -29,6 +30,7 @@ from gesture_lit.data.corpus_truth import accent_times, classify_phrase_modes, p
 from gesture_lit.data.skeleton import JOINT_GROUPS, bone_length_error, joint_roles
 from gesture_lit.data.synthetic import sample_motion
 from gesture_lit.eval.kde import average_scores, kde_log_density, kde_log_likelihood, select_bandwidth
+from gesture_lit.eval.measures import registry_key
 from gesture_lit.eval.motion import (
     diversity,
     mode_coverage,
@@ -368,6 +370,7 @@ def references_key(
             digest.update(json.dumps(value, sort_keys=True, default=repr).encode())
 
     add([REFERENCES_CODE_VERSION, split, [int(s) for s in seeds], fixed_bandwidth, list(datamodule.parents)])
+    add(registry_key())
     for name in ("train", split):
         for item in datamodule.features[name]:
             for key in sorted(item):

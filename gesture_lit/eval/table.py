@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from gesture_lit.atomic import write_text_atomic
+from gesture_lit.eval import measures as measure_registry
 
 # Mean log-likelihood of the test set, Wu et al. 2021, Table 1 (Takeuchi corpus). The * rows generate with
 # one noise vector per sequence, the ** rows with variating noise (Algorithm 2) of chunk length F.
@@ -56,57 +57,38 @@ NO_JOB = "no job folder scores this row"
 # killed before its metrics.json keeps its row in the table by it.
 RUN_FILE = "run.json"
 
-# Optional extra measures of a scored split (metrics["test"], or a reference): column name -> path of keys.
-MOTION_COLUMNS = {
-    "bone_error": ("bone_length_error", "mean"),
-    "bone_error_p95": ("bone_length_error", "p95"),
-    "hellinger_all": ("motion", "hellinger", "all"),
-    "hellinger_shoulders": ("motion", "hellinger", "shoulders"),
-    "hellinger_wrists": ("motion", "hellinger", "wrists"),
-    "diversity": ("motion", "diversity"),
-    "mode_tv": ("motion", "mode_tv"),
-    "phrase_agreement": ("motion", "speech_timing", "phrase_agreement"),
-    "beat_error_s": ("motion", "speech_timing", "beat_error_s"),
-    "kde_fixed": ("kde_fixed_bandwidth", "mean"),
-    # The field's standard metrics (gesture_lit/eval/standard.py), every row the Ground Truth's included.
-    "fgd": ("gesture_metrics", "fgd"),
-    "fgd_raw": ("gesture_metrics", "fgd_raw"),
-    "bc": ("gesture_metrics", "bc"),
-    "bc_accents": ("gesture_metrics", "bc_accents"),
-    "timing": ("gesture_metrics", "timing"),
-    "timing_accents": ("gesture_metrics", "timing_accents"),
-    "l1_diversity": ("gesture_metrics", "l1_diversity"),
-    "cca": ("gesture_metrics", "cca"),
-}
-BASE_COLUMNS = ["row", "kde_mean", "kde_se", "paper", "n_jobs", "noise_spread"]
 
-MARKDOWN_HEADERS = {
+BASE_COLUMNS = ["row", "kde_mean", "kde_se", "paper", "n_jobs", "noise_spread"]
+BASE_HEADERS = {
     "row": "model",
     "kde_mean": "log-likelihood",
     "kde_se": "SE",
     "paper": "paper",
     "n_jobs": "jobs",
     "noise_spread": "noise spread",
-    "hellinger_all": "Hellinger (all)",
-    "hellinger_shoulders": "Hellinger (shoulders)",
-    "hellinger_wrists": "Hellinger (wrists)",
-    "diversity": "diversity",
-    "mode_tv": "mode TV",
-    "bone_error": "bone error (mean)",
-    "bone_error_p95": "bone error (p95)",
-    "phrase_agreement": "phrase agreement",
-    "beat_error_s": "beat error (s)",
-    "kde_fixed": "log-likelihood (fixed bandwidth)",
-    "fgd": "FGD",
-    "fgd_raw": "FGD (raw)",
-    "bc": "BC",
-    "bc_accents": "BC (accents)",
-    "timing": "timing (z)",
-    "timing_accents": "timing (accents, z)",
-    "l1_diversity": "L1 diversity",
-    "cca": "CCA",
     "status": "status",
 }
+
+
+def motion_columns() -> dict[str, tuple[str, ...]]:
+    """The registry's columns (`gesture_lit.eval.measures.MEASURES`), in order: column -> path of keys in a
+    scored split."""
+    return {m.column: m.keys for m in measure_registry.MEASURES}
+
+
+def markdown_headers() -> dict[str, str]:
+    """column -> its Markdown header, the base columns' and the registry's."""
+    return {**BASE_HEADERS, **{m.column: m.header for m in measure_registry.MEASURES}}
+
+
+def paired_measures() -> dict[str, tuple[tuple[str, ...], bool]]:
+    """The measures of the paired differences: name -> (path of keys in a job's metrics, True where higher is
+    better): the protocol's KDE, then the registry's measures that have a `paired` name."""
+    return {
+        "KDE": (("test", "kde_mean"), True),
+        **{m.paired: (("test", *m.keys), m.higher_is_better) for m in measure_registry.MEASURES if m.paired},
+    }
+
 
 # Ablation rows (gesture_lit.training.table_row names them): what separates unrolling from training D more,
 # the released code's schedule from the paper's, and training with Algorithm 2's noise from generating with it.
@@ -124,18 +106,6 @@ PAIRS = [
     (OFFICIAL_SCHEDULE_ROW, "Unrolled-CGAN*"),
     (VARIATING_TRAINING_ROW.format(F=40), "Proposed (F=40)**"),
 ]
-# Measures of the paired differences: name -> (path of keys in a job's metrics, True where higher is better).
-PAIRED_MEASURES = {
-    "KDE": (("test", "kde_mean"), True),
-    "KDE, fixed bandwidth": (("test", "kde_fixed_bandwidth", "mean"), True),
-    "phrase agreement": (("test", "motion", "speech_timing", "phrase_agreement"), True),
-    "beat error (s)": (("test", "motion", "speech_timing", "beat_error_s"), False),
-    # the field's standard metrics (gesture_lit/eval/standard.py): FGD lower is better, BC higher; the timing
-    # score against its shift null (gesture_lit/eval/synchrony.py) higher
-    "FGD": (("test", "gesture_metrics", "fgd"), False),
-    "BC": (("test", "gesture_metrics", "bc"), True),
-    "timing": (("test", "gesture_metrics", "timing"), True),
-}
 # A difference is called resolved when |mean| > RESOLVED_SE x its SE over seeds and at least
 # RESOLVED_AGREEMENT of the seeds agree in sign (4 of 5).
 RESOLVED_SE = 2.0
@@ -269,7 +239,7 @@ def _nested(record, keys: tuple) -> float | None:
 def motion_measures(test: dict) -> dict[str, float]:
     """The optional extra measures of a job's `test` metrics that are present, by column name."""
     found = {}
-    for column, keys in MOTION_COLUMNS.items():
+    for column, keys in motion_columns().items():
         value = _nested(test, keys)
         if value is not None:
             found[column] = value
@@ -358,7 +328,7 @@ def table_rows(jobs: list[JobResult]) -> list[dict]:
     rows the paper does not have, in the order their first job came.
 
     Keys: row, kde_mean, kde_se, paper, n_jobs (ok jobs averaged), noise_spread, the motion measures present
-    in any job (see MOTION_COLUMNS), status. Numbers are means over the row's ok jobs (kde_se too: the mean
+    in any job (see `motion_columns`), status. Numbers are means over the row's ok jobs (kde_se too: the mean
     of the jobs' standard errors); a row with no ok job shows the scores of jobs judged failed after their
     evaluation (status says why); None where nothing was scored or the measure is absent.
     """
@@ -370,7 +340,7 @@ def table_rows(jobs: list[JobResult]) -> list[dict]:
         if isinstance(r, dict)
         for c in motion_measures(r)
     }
-    columns = BASE_COLUMNS + [c for c in MOTION_COLUMNS if c in present] + ["status"]
+    columns = BASE_COLUMNS + [c for c in motion_columns() if c in present] + ["status"]
 
     by_row: dict[str, list[JobResult]] = {}
     for job in jobs:
@@ -404,7 +374,7 @@ def table_rows(jobs: list[JobResult]) -> list[dict]:
         )
         measures = [motion_measures(t) for t in ok_tests]
         for column in columns:
-            if column in MOTION_COLUMNS:
+            if column in motion_columns():
                 row[column] = _mean([m[column] for m in measures if column in m])
         rows.append(row)
     return rows
@@ -460,14 +430,14 @@ class PairedDifference:
         return "not resolved at this budget"
 
 
-def paired_differences(
-    jobs: list[JobResult], pairs=PAIRS, measures=PAIRED_MEASURES
-) -> list[PairedDifference]:
+def paired_differences(jobs: list[JobResult], pairs=PAIRS, measures=None) -> list[PairedDifference]:
     """The differences of `pairs` (row, other) for each measure over the training seeds both rows share.
 
     A pair whose rows have no job at all in this sweep is skipped (the table shows those rows as missing); a
     seed where either job failed, is missing or lacks the measure is left out and said so in `left_out`.
+    measures: name -> (path of keys, higher is better); None: `paired_measures()`.
     """
+    measures = paired_measures() if measures is None else measures
     by_row: dict[str, dict[int, JobResult]] = {}
     for job in jobs:
         seed = job_seed(job)
@@ -581,7 +551,7 @@ def format_markdown(rows: list[dict], jobs: list[JobResult] | None = None) -> st
         raise ValueError("no rows to format")
     columns = list(rows[0])
     lines = [
-        "| " + " | ".join(MARKDOWN_HEADERS.get(c, c) for c in columns) + " |",
+        "| " + " | ".join(markdown_headers().get(c, c) for c in columns) + " |",
         "| " + " | ".join("---" for _ in columns) + " |",
     ]
     lines += ["| " + " | ".join(_cell(row.get(c), c) for c in columns) + " |" for row in rows]

@@ -28,7 +28,8 @@ tabled by tests/test_registry.py.
 Where a new metric goes: a measure of the test split into `gesture_lit.eval.evaluate.score_samples` (or the
 motion measures it calls, `motion_measures`), which scores every model and every reference row alike; a
 dev-set measure into `validation_step` / `on_validation_epoch_end` here (distances between samples come
-from `gesture_lit.eval.evaluate.sample_distances`, shared by both).
+from `gesture_lit.eval.evaluate.sample_distances`, shared by both); its Table 1 column is one entry of
+`gesture_lit.eval.measures.MEASURES`.
 """
 
 from __future__ import annotations
@@ -68,6 +69,13 @@ class GestureModule(L.LightningModule):
         """The Table 1 row of the model built with the arguments `hparams` (its config's `model` section, a
         mapping): `row`, else the class name. A model whose arguments change its row overrides this."""
         return cls.row or cls.__name__
+
+    @classmethod
+    def batches_per_iteration_of(cls, hparams) -> int:
+        """How many independent random training batches one iteration of the model built with `hparams` (its
+        config's `model` section) draws: the data module's `batches_per_iteration`, set from this before the
+        model is built (`gesture_lit.training.build_datamodule`). 1 unless a model overrides it."""
+        return 1
 
     def __init__(self, figure_every: int = 1, validation_seed: int = 1234):
         super().__init__()

@@ -143,6 +143,14 @@ class GanModule(GestureModule):
             hparams.get("train_noise") == "variating",
         )
 
+    @classmethod
+    def batches_per_iteration_of(cls, hparams) -> int:
+        """k + 1 batches an iteration in the styles that draw fresh ones (`FRESH_BATCH_STYLES`): the first for D's
+        step and G's, one for each of the k unrolled D steps; the official and same-batch styles reuse the
+        first."""
+        steps = hparams.get("unroll_steps") or 0
+        return steps + 1 if hparams.get("unroll_style", "paper") in FRESH_BATCH_STYLES else 1
+
     def __init__(
         self,
         speech_dim: int = 6,
@@ -235,7 +243,9 @@ class GanModule(GestureModule):
             velocity_std=pose_statistics["velocity_std"] if discriminator_velocity else None,
         )
         self.steps_per_iteration = unroll_steps + 2
-        self.batches_per_iteration = unroll_steps + 1 if unroll_style in FRESH_BATCH_STYLES else 1
+        self.batches_per_iteration = self.batches_per_iteration_of(
+            {"unroll_steps": unroll_steps, "unroll_style": unroll_style}
+        )
 
     def configure_optimizers(self):
         hp = self.hparams

@@ -100,7 +100,9 @@ def ship(
     facts = {
         # task_name and paths.* only say where the run wrote (the corpus enters the training relative to
         # paths.cache_dir): the command that trains the same model leaves them out.
-        "command": " ".join(["python train.py", *(o for o in overrides if not o.startswith(WHERE_OVERRIDES))]),
+        "command": " ".join(
+            ["python train.py", *(o for o in overrides if not o.startswith(WHERE_OVERRIDES))]
+        ),
         "checkpoint": source_name,
         **{k: metrics[k] for k in FACT_KEYS if k in metrics},
     }
