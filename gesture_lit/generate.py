@@ -33,9 +33,13 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.atomic import atomic_open, process_alive, remove_stale_temporaries, write_text_atomic
+from gesture_lit.checkpoint import CheckpointError, load_run
 from gesture_lit.checks import check_integer
 from gesture_lit.command import command_app, in_multirun, run_app
 from gesture_lit.coverage import coverage_warning
+from gesture_lit.data.bvh import load_bvh
+from gesture_lit.data.skeleton import UPPER_BODY_JOINTS, choose_skeleton, joint_roles, skeleton_from_data
+from gesture_lit.export import export_bvh, retarget_positions
 from gesture_lit.inference import (
     GenerateError,
     find_checkpoint,
@@ -44,13 +48,12 @@ from gesture_lit.inference import (
     speech_features,
     speech_files,
 )
+from gesture_lit.render import render_video, video_writer_available
 
 
 def template_skeleton(template: str | None, skeleton: dict | None):
     """The BVH skeleton the generated positions are exported onto: `template`, or the one stored in the
     checkpoint as data (the run's first training file's hierarchy)."""
-    from gesture_lit.data.bvh import load_bvh
-    from gesture_lit.data.skeleton import skeleton_from_data
 
     if template is not None:
         path = Path(template)
@@ -83,8 +86,6 @@ def export_target(
     auto (`choose_skeleton` on the template's nodes): another character; its nodes of that map play the
     paper's joints and the positions are carried over onto its bones (`retarget_positions`) from the
     checkpoint's stored training skeleton. GenerateError names the file and joints where they do not fit."""
-    from gesture_lit.data.skeleton import UPPER_BODY_JOINTS, choose_skeleton, skeleton_from_data
-    from gesture_lit.export import retarget_positions
 
     bvh = template_skeleton(template, stored)
     if skeleton is None:
@@ -132,7 +133,6 @@ def true_or_false(value: object, key: str) -> bool:
 def want_video(value: object) -> bool:
     """The `video` setting: true / false (also 1 / 0, yes / no), or None (not given): whether the video
     writer is installed."""
-    from gesture_lit.render import video_writer_available
 
     available = video_writer_available()
     if value is None:
@@ -287,7 +287,6 @@ def run(cfg: DictConfig) -> list[Path]:
             heal_interrupted(out)
     check_targets([out / name for out, wav_names in folder_sets.items() for name in wav_names], overwrite)
     checkpoint = find_checkpoint(cfg.ckpt, Path(str(cfg.outputs)), str(cfg.which))
-    from gesture_lit.checkpoint import CheckpointError, load_run
 
     try:
         model, config, scalers, skeleton = load_run(checkpoint, eval_noise=kind, F=F, p_repeat=p_repeat)
@@ -319,8 +318,6 @@ def run(cfg: DictConfig) -> list[Path]:
             print(warning, file=sys.stderr)
         motions.append(generate_samples(model, speech_batch(wav, config, scalers, features), seeds, scalers))
 
-    from gesture_lit.export import export_bvh
-
     fps = float(config["data"]["fps"])
     onto = "" if target.skeleton_map is None else f" on {cfg.template} (skeleton map {target.skeleton_map})"
     written: list[Path] = []
@@ -346,9 +343,6 @@ def run(cfg: DictConfig) -> list[Path]:
                     f"{error['max_error']:.3g} file units"
                 )
                 if video:
-                    from gesture_lit.data.skeleton import joint_roles
-                    from gesture_lit.render import render_video
-
                     written.append(out / f"{stem}.mp4")
                     render_video(motion, written[-1], fps=fps, joint_names=joint_roles(joints), audio=wav)
     except BaseException as error:

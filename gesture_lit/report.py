@@ -30,7 +30,14 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from gesture_lit.atomic import write_text_atomic
+from gesture_lit.checkpoint import CheckpointError, load_run
 from gesture_lit.command import command_app, run_app
+from gesture_lit.data.prepare import FeatureSettings, extract_utterance
+from gesture_lit.data.skeleton import joint_roles
+from gesture_lit.eval.curves import PANELS, learning_curve_figure, read_scalars
+from gesture_lit.inference import generate_samples, speech_batch
+from gesture_lit.render import _size, render_still, render_video, video_writer_available
+from gesture_lit.store import reused_store_checkpoint
 
 
 class ReportError(ValueError):
@@ -118,7 +125,6 @@ def figure_uri(figure) -> str:
 
 def learning_curve_uri(run: Path, label: str) -> str | None:
     """The learning-curve figure of the run's TensorBoard logs as a PNG data: URI; None without logs."""
-    from gesture_lit.eval.curves import PANELS, learning_curve_figure, read_scalars
 
     try:
         scalars = read_scalars(run)
@@ -131,7 +137,6 @@ def learning_curve_uri(run: Path, label: str) -> str | None:
 
 def evaluated_checkpoint(run: Path, metrics: dict) -> Path:
     """The checkpoint the run evaluated: its own, or the trained-model store's entry it reused."""
-    from gesture_lit.store import reused_store_checkpoint
 
     stored = reused_store_checkpoint(metrics)
     if stored is not None:
@@ -162,11 +167,6 @@ def videos(
     samples, written to `folder`."""
     if utterances <= 0:
         return []
-    from gesture_lit.checkpoint import CheckpointError, load_run
-    from gesture_lit.data.prepare import FeatureSettings, extract_utterance
-    from gesture_lit.data.skeleton import joint_roles
-    from gesture_lit.inference import generate_samples, speech_batch
-    from gesture_lit.render import _size, render_still, render_video, video_writer_available
 
     if not video_writer_available():
         raise ReportError("the videos need imageio-ffmpeg (pip install imageio-ffmpeg, the video extra)")

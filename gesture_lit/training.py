@@ -38,6 +38,8 @@ from gesture_lit.eval.table import RUN_FILE
 from gesture_lit.memory import keep_freed_memory
 from gesture_lit.models.base import TrainingDiverged
 from gesture_lit.progress import IterationProgressBar
+from gesture_lit.render import frame_strip
+from gesture_lit.report import write_report
 from gesture_lit.store import fit_or_reuse, signature_settings
 
 log = logging.getLogger(__name__)
@@ -524,7 +526,6 @@ def write_run_report(cfg: DictConfig, output_dir: Path, loggers: list) -> None:
         experiment = getattr(logger, "experiment", None)
         if hasattr(experiment, "flush"):
             experiment.flush()
-    from gesture_lit.report import write_report
 
     try:
         path = write_report(output_dir, **OmegaConf.to_container(settings, resolve=True))
@@ -583,8 +584,6 @@ def log_clip(samples: dict, real: list, datamodule, loggers: list, label: str, f
     folder/generated_vs_real.png and a TensorBoard image. Figures never cost a run its results: a failure
     to draw is logged and the run goes on."""
     from matplotlib.image import imsave
-
-    from gesture_lit.render import frame_strip
 
     try:
         fps, joints = datamodule.settings.fps, list(datamodule.settings.joints)

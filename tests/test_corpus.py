@@ -110,7 +110,6 @@ def test_the_embedded_corpus_is_generated_under_a_lock(tmp_path, monkeypatch):
     job waits and then finds it complete instead of moving its own copy over the one the first job reads."""
     import fcntl
 
-    from gesture_lit.data import synthetic
     from gesture_lit.data.corpus import SyntheticCorpus
 
     corpus = SyntheticCorpus(tmp_path / "synthetic", n_train=1, n_dev=1, n_test=1)
@@ -129,7 +128,9 @@ def test_the_embedded_corpus_is_generated_under_a_lock(tmp_path, monkeypatch):
         takeuchi_folder(Path(root), [20, 1092, 1093])
         return Path(root)
 
-    monkeypatch.setattr(synthetic, "generate_corpus", generate)
+    import gesture_lit.data.corpus as corpus_module
+
+    monkeypatch.setattr(corpus_module, "generate_corpus", generate)  # where SyntheticCorpus looks it up
     splits = corpus.splits()
     assert held == [True]
     assert [len(splits.train), len(splits.dev), len(splits.test)] == [1, 1, 1]

@@ -137,9 +137,9 @@ def one_line_error(capsys) -> str:
 
 
 def test_without_the_video_writer_video_defaults_to_off_and_says_so(tmp_path, capsys, monkeypatch):
-    import gesture_lit.render
+    import gesture_lit.generate
 
-    monkeypatch.setattr(gesture_lit.render, "video_writer_available", lambda: False)
+    monkeypatch.setattr(gesture_lit.generate, "video_writer_available", lambda: False)
     out = tmp_path / "out"
     assert shipped(tmp_path, f"out={out}") == 0
     captured = capsys.readouterr()
@@ -688,9 +688,9 @@ def test_a_killed_runs_temporaries_and_incomplete_set_are_cleaned_up_by_the_next
 
 def test_a_set_being_written_is_marked_incomplete_until_every_file_is_written(tmp_path, capsys, monkeypatch):
     """Issue 34, 4: while generate.py writes (and where a kill stops it), a marker names the set."""
-    import gesture_lit.export
+    import gesture_lit.generate
 
-    real_export, seen = gesture_lit.export.export_bvh, []
+    real_export, seen = gesture_lit.generate.export_bvh, []
 
     def export_and_look(path, *args, **kwargs):
         seen.append(sorted(p.name for p in path.parent.glob("generate-incomplete.*.txt")))
@@ -700,7 +700,7 @@ def test_a_set_being_written_is_marked_incomplete_until_every_file_is_written(tm
 
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
 
-    monkeypatch.setattr(gesture_lit.export, "export_bvh", export_and_look)
+    monkeypatch.setattr(gesture_lit.generate, "export_bvh", export_and_look)
     folder, out = tmp_path / "speech", tmp_path / "out"
     folder.mkdir()
     for stem in ("a", "b"):  # two speech files, one output folder: one marker names both sets

@@ -23,6 +23,7 @@ import numpy as np
 
 from gesture_lit.atomic import file_lock
 from gesture_lit.data.bvh import read_frame_rate
+from gesture_lit.data.synthetic import generate_corpus
 
 log = logging.getLogger(__name__)
 
@@ -265,7 +266,6 @@ class SyntheticCorpus:
         self.root = Path(root).expanduser() / f"seed{seed}-{digest}"
 
     def splits(self) -> CorpusSplits:
-        from gesture_lit.data.synthetic import generate_corpus
 
         # Parallel sweep jobs on a fresh cache would each build the corpus and move their copy over another's
         # while that one reads it; under the lock the first builds it and the others find it complete.

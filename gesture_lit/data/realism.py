@@ -21,7 +21,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from gesture_lit.command import command_app, run_app
 from gesture_lit.data.segment import intensity_db
+from gesture_lit.data.skeleton import joint_roles
 
 PAUSE_DB = 25.0  # a frame is a pause when its intensity is this far (dB) below the take's 95th percentile
 WRISTS = ("LeftHand", "RightHand")
@@ -107,8 +109,6 @@ def realism_command(cfg) -> list:
 
     from hydra.utils import instantiate
 
-    from gesture_lit.data.skeleton import joint_roles
-
     if cfg.split not in ("train", "dev", "test"):
         raise ValueError(f"split must be train, dev or test, got {cfg.split!r}")
     datamodule = instantiate(cfg.data, progress=False)
@@ -142,7 +142,6 @@ def realism_command(cfg) -> list:
 
 
 def main(argv=None) -> int:
-    from gesture_lit.command import command_app, run_app
 
     app = command_app("realism", realism_command, (ValueError, OSError), 2, "no figures written")
     return run_app(app, argv)

@@ -62,6 +62,8 @@ from gesture_lit.data.skeleton import (
     map_joints,
     reference_link_lengths,
 )
+from gesture_lit.eval.evaluate import score_samples
+from gesture_lit.eval.fgd import ExtractorError, FgdExtractor
 
 SAMPLE_SUFFIX = re.compile(r"(.+)_sample(\d+)")
 MOTION_SUFFIXES = (".bvh", ".npy")
@@ -284,7 +286,6 @@ def align_pairs(
 
 def prepare_metrics(cfg: DictConfig, real: list[RealUtterance], settings: FeatureSettings):
     """The configured `GestureMetrics`, its extractor from `reference` (see the module docstring)."""
-    from gesture_lit.eval.fgd import ExtractorError, FgdExtractor
 
     metrics = instantiate(cfg.metrics)
     reference = cfg.reference
@@ -335,7 +336,6 @@ def scored_joints(cfg: DictConfig, real_root: Path) -> tuple[str, ...]:
 
 def score_command(cfg: DictConfig) -> list[Path]:
     """Score `generated` against `real` (conf/score.yaml); returns [the JSON written]."""
-    from gesture_lit.eval.evaluate import score_samples
 
     for key in ("generated", "real"):
         if OmegaConf.is_missing(cfg, key):

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from gesture_lit.atomic import write_text_atomic
+from gesture_lit.command import command_app, run_app
 from gesture_lit.eval import measures as measure_registry
 
 # Mean log-likelihood of the test set, Wu et al. 2021, Table 1 (Takeuchi corpus). The * rows generate with
@@ -642,7 +643,6 @@ def main(argv: list[str] | None = None) -> int:
     """`python -m gesture_lit.eval.table sweeps=<folder or [folders]> [out=<folder>]`: a Hydra app on
     conf/table.yaml (`--help` lists every setting). 0 when a table was written (missing jobs are rows of it),
     2 for bad input (one line), see `gesture_lit.command`."""
-    from gesture_lit.command import command_app, run_app
 
     return run_app(command_app("table", table_command, (TableError, OSError), 2, "nothing written"), argv)
 

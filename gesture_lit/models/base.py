@@ -38,9 +38,10 @@ import lightning as L
 import torch
 
 from gesture_lit.data.batches import length_mask
-from gesture_lit.data.skeleton import bone_length_error
+from gesture_lit.data.skeleton import bone_length_error, joint_roles
 from gesture_lit.eval.evaluate import sample_distances, speech_energies, speech_pitches
 from gesture_lit.eval.kde import kde_log_likelihood
+from gesture_lit.eval.plots import wrist_height_figure
 
 
 class TrainingDiverged(RuntimeError):
@@ -189,8 +190,6 @@ class GestureModule(L.LightningModule):
         experiment = getattr(self.logger, "experiment", None)
         if experiment is None or not hasattr(experiment, "add_figure"):
             return
-        from gesture_lit.data.skeleton import joint_roles
-        from gesture_lit.eval.plots import wrist_height_figure
 
         length = int(out["lengths"][0])
         generated = datamodule.unscale_motion(out["generated"][0, :length].double()).numpy()

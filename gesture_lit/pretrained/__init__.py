@@ -20,6 +20,11 @@ import re
 import sys
 from pathlib import Path
 
+from gesture_lit.atomic import write_json_atomic
+from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, write_generation_checkpoint
+from gesture_lit.command import command_app, run_app
+from gesture_lit.store import reused_store_checkpoint
+
 SHIPPED_CHECKPOINT = Path(__file__).with_name("default.ckpt")
 SHIPPED_FACTS = Path(__file__).with_name("default.json")
 
@@ -40,8 +45,6 @@ def evaluation_settings(run_folder: Path) -> dict:
     (`${noise.F}`) are followed; a resolver's (`${oc.env:HOME}`) ValueError names the key: it would fix a value
     of this machine into the shipped checkpoint."""
     from omegaconf import OmegaConf
-
-    from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS
 
     path = run_folder / ".hydra" / "config.yaml"
     if not path.is_file():
@@ -76,10 +79,6 @@ def ship(
     """Write the run's checkpoint and facts as the shipped model (or to the paths given); returns them.
     `which`: last or best; default the checkpoint the run's test metrics were computed with."""
     import yaml
-
-    from gesture_lit.atomic import write_json_atomic
-    from gesture_lit.checkpoint import write_generation_checkpoint
-    from gesture_lit.store import reused_store_checkpoint
 
     run_folder = Path(run_folder)
     metrics = json.loads((run_folder / "metrics.json").read_text())
@@ -130,7 +129,6 @@ def ship_command(cfg) -> list[Path]:
 
 def main(argv: list[str] | None = None) -> int:
     """The command line; returns the exit status (see `gesture_lit.command`)."""
-    from gesture_lit.command import command_app, run_app
 
     app = command_app("pretrained", ship_command, (ShipError,), 2, "nothing shipped")
     return run_app(app, argv)
