@@ -33,7 +33,7 @@ from gesture_lit.data.datamodule import MinMaxScaler
 
 # The model classes a checkpoint may name (the run config's model._target_): every GestureModule subclass
 # defined, the package's own by these imports.
-from gesture_lit.models import baseline, gan  # noqa: F401
+from gesture_lit.models import baseline, diffusion, gan  # noqa: F401
 from gesture_lit.models.base import MODEL_CLASSES
 
 # Model arguments that change how a trained model generates, not what was trained: a run may set them anew.

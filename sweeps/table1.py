@@ -11,7 +11,9 @@ train.py override given here is checked at once and passed on to every sweep, as
 2. `model=proposed noise=variating noise.F=20,30,40,50,60`: the ** rows. The proposed model is the
    unrolled-CGAN generating with variating noise, so these jobs reuse the unrolled-CGAN model that sweep 1
    trained (train.py keeps trained models under `<paths.log_dir>/trained/`) and only evaluate;
-3. the ablation rows (`ablations=false` leaves them out): `gan.unroll_style=kept,official` ("CGAN (k D steps
+3. `model=diffusion`: the "Diffusion" row, beyond the paper (gesture_lit/models/diffusion.py), paired with the
+   Unrolled-CGAN* and Proposed (F=40)** rows;
+4. the ablation rows (`ablations=false` leaves them out): `gan.unroll_style=kept,official` ("CGAN (k D steps
    kept)": the k extra D steps kept instead of undone; "Unrolled-CGAN (official schedule)": what the released
    code computes), and the proposed model trained with variating noise ("Proposed (F=40, trained with
    variating noise)").
@@ -50,6 +52,7 @@ from gesture_lit.eval.table import collect_jobs, format_markdown, table_rows, wr
 SWEEPS = [
     ("models", ["model=baseline,cgan,unrolled_cgan"]),
     ("proposed", ["model=proposed", "noise=variating", "noise.F=20,30,40,50,60"]),
+    ("diffusion", ["model=diffusion"]),
 ]
 ABLATION_SWEEPS = [
     ("ablations", ["model=unrolled_cgan", "gan.unroll_style=kept,official"]),

@@ -294,15 +294,17 @@ def test_sweep_script_dry_run_prints_both_sweeps_with_the_overrides(tmp_path):
     result = subprocess.run(command, cwd=REPO_ROOT, capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     sweeps = [line.split() for line in result.stdout.splitlines() if " train.py -m " in line]
-    assert len(sweeps) == 4
-    first, second, ablations, variating = sweeps
+    assert len(sweeps) == 5
+    first, second, diffusion, ablations, variating = sweeps
     assert first[1:4] == ["train.py", "-m", "model=baseline,cgan,unrolled_cgan"]
     assert second[1:6] == ["train.py", "-m", "model=proposed", "noise=variating", "noise.F=20,30,40,50,60"]
+    assert diffusion[1:4] == ["train.py", "-m", "model=diffusion"]
     assert ablations[1:5] == ["train.py", "-m", "model=unrolled_cgan", "gan.unroll_style=kept,official"]
     assert "model.train_noise=variating" in variating
     named = (
         (first, "models"),
         (second, "proposed"),
+        (diffusion, "diffusion"),
         (ablations, "ablations"),
         (variating, "variating_training"),
     )
@@ -315,7 +317,7 @@ def test_sweep_script_dry_run_prints_both_sweeps_with_the_overrides(tmp_path):
 def test_sweep_script_defaults_seed_and_rejects_overrides_it_sets(tmp_path, capsys):
     script = load_sweep_script()
     commands = script.sweep_commands(tmp_path, ["trainer=gpu"])
-    assert len(commands) == 4
+    assert len(commands) == 5
     assert all(
         cmd[-2:] == ["seed=0,1,2,3,4", f"hydra.sweep.dir={tmp_path / name}"] for name, _, cmd in commands
     )
@@ -323,6 +325,7 @@ def test_sweep_script_defaults_seed_and_rejects_overrides_it_sets(tmp_path, caps
     assert [name for name, _, _ in script.sweep_commands(tmp_path, [], ablations=False)] == [
         "models",
         "proposed",
+        "diffusion",
     ]
     assert script.hydra_value(tmp_path / "a,b") == f"'{tmp_path / 'a,b'}'"  # a comma would make a sweep
     # what goes on to train.py: the command line's train.py overrides and the launcher's, not its own keys
@@ -346,8 +349,8 @@ def fake_train(returncode, write):
     def run(command, cwd, stdout=None):
         sweep_dir = REPO_ROOT / command[-1].partition("=")[2]
         if write:
-            name = "unrolled" if "model=baseline,cgan,unrolled_cgan" in command else "proposed"
-            row = "Unrolled-CGAN*" if name == "unrolled" else "Proposed (F=40)**"
+            name = next(o.partition("=")[2] for o in command if o.startswith("model="))
+            row = {"proposed": "Proposed (F=40)**", "diffusion": "Diffusion"}.get(name, "Unrolled-CGAN*")
             write_job(sweep_dir, 0, [f"model={name}"], metrics_for(row, -5.0))
         return subprocess.CompletedProcess(command, returncode)
 
@@ -361,6 +364,7 @@ def test_sweep_script_aggregates_both_sweeps(tmp_path, monkeypatch, capsys):
     named = {r["row"]: r for r in csv.DictReader(open(tmp_path / "table1.csv", newline=""))}
     assert float(named["Unrolled-CGAN*"]["kde_mean"]) == -5.0
     assert float(named["Proposed (F=40)**"]["kde_mean"]) == -5.0
+    assert float(named["Diffusion"]["kde_mean"]) == -5.0
     assert named["CGAN*"]["status"].startswith("missing")
     printed = capsys.readouterr()
     assert "total wall time" in printed.err
@@ -377,8 +381,9 @@ def test_sweep_script_fails_when_a_sweep_cannot_run(tmp_path, monkeypatch):
 @pytest.mark.slow
 def test_sweep_script_end_to_end_on_the_tiny_preset(tmp_path):
     """The README's command, `python sweeps/table1.py hydra/launcher=joblib hydra.launcher.n_jobs=2 seed=0
-    experiment=tiny`, on a fresh cache (two jobs build the tiny corpus at once): every real sweep, one seed (11
-    tiny jobs, two at a time), every paper and ablation row scored, the proposed jobs reuse one model."""
+    experiment=tiny`, on a fresh cache (two jobs build the tiny corpus at once): every real sweep, one seed (12
+    tiny jobs, two at a time), every paper, diffusion and ablation row scored, the proposed jobs reuse one
+    model."""
     arguments = ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "seed=0", "experiment=tiny"]
     out = run_table1_script(arguments, tmp_path)
     with open(out / "table1.csv", newline="") as f:
@@ -388,7 +393,7 @@ def test_sweep_script_end_to_end_on_the_tiny_preset(tmp_path):
         "Unrolled-CGAN (official schedule)",
         "Proposed (F=40, trained with variating noise)",
     ]
-    assert [r["row"] for r in records] == ROW_ORDER + ablations
+    assert [r["row"] for r in records] == ROW_ORDER + ["Diffusion"] + ablations
     for record in records:
         # a real score or a diagnosed failure (a tiny GAN may collapse), never a crash
         assert record["status"].startswith(("ok", "failed")), record

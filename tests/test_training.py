@@ -11,7 +11,7 @@ from omegaconf import OmegaConf
 from gesture_lit.training import train
 
 
-@pytest.mark.parametrize("model", ["cgan", "unrolled_cgan", "proposed", "baseline"])
+@pytest.mark.parametrize("model", ["cgan", "unrolled_cgan", "proposed", "baseline", "diffusion"])
 def test_each_model_config_trains_and_writes_metrics(model, tmp_path, shared_cache):
     cfg = compose_config([f"model={model}", "experiment=tiny"], tmp_path, shared_cache)
     metrics = train(cfg)
@@ -32,7 +32,7 @@ def test_each_model_config_trains_and_writes_metrics(model, tmp_path, shared_cac
         tags |= set(accumulator.Tags()["images"])
         scalars |= set(accumulator.Tags()["scalars"])
     assert {"test/generated_vs_real", "test/speed_wrists"} <= tags
-    if model != "baseline":  # what D says of training real, dev real and dev fake poses at each validation
+    if model in ("cgan", "unrolled_cgan", "proposed"):  # what D says of real and fake poses at validation
         assert {"val/d_real_train", "val/d_real_dev", "val/d_fake_dev"} <= scalars
     checkpoint = torch.load(tmp_path / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
     assert checkpoint["config"]["model"]["_target_"] == cfg.model._target_
@@ -72,6 +72,9 @@ def test_each_model_config_trains_and_writes_metrics(model, tmp_path, shared_cac
         assert standard["l1_sample_diversity"] == pytest.approx(0.0, abs=1e-9)
     else:
         assert written["test"]["noise_spread"] > 0.0
+    if model == "diffusion":
+        assert written["train"]["denoising_loss"] > 0.0
+    elif model != "baseline":
         assert 0.0 < written["train"]["d_real"] < 1.0
     if model == "proposed":
         assert cfg.model.eval_noise == "variating"
@@ -341,7 +344,7 @@ def test_reference_scores_are_kept_per_data_and_settings_and_read_back(tmp_path,
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("model", ["unrolled_cgan", "baseline"])
+@pytest.mark.parametrize("model", ["unrolled_cgan", "baseline", "diffusion"])
 def test_tensorboard_counts_iterations_and_the_bar_shows_the_run(model, tmp_path, shared_cache, capsys):
     """Every scalar at its iteration of Algorithm 1 (a validation after iteration i at i), once: no Lightning
     `epoch` scalar, no `_step` / `_epoch` copies; the progress bar counts the run's iterations, not an epoch's,
@@ -364,6 +367,9 @@ def test_tensorboard_counts_iterations_and_the_bar_shows_the_run(model, tmp_path
     if model == "baseline":  # autoencoder_iterations 2, then the speech encoder
         assert scalars["train/ae_loss"][0].tolist() == [1, 2]
         assert scalars["train/speech_loss"][0].tolist() == [3, 4, 5, 6]
+    elif model == "diffusion":  # one value per iteration, the mean of its denoising steps
+        assert train_tags == ["train/denoising_loss"]
+        assert scalars["train/denoising_loss"][0].tolist() == [1, 2, 3, 4, 5, 6]
     else:
         assert {"train/d_real", "train/d_fake", "train/g_loss"} <= set(train_tags)
         assert all(scalars[t][0].tolist() == [1, 2, 3, 4, 5, 6] for t in train_tags)

@@ -96,6 +96,9 @@ def paired_measures() -> dict[str, tuple[tuple[str, ...], bool]]:
 KEPT_D_STEPS_ROW = "CGAN (k D steps kept)"
 OFFICIAL_SCHEDULE_ROW = "Unrolled-CGAN (official schedule)"
 VARIATING_TRAINING_ROW = "Proposed (F={F}, trained with variating noise)"
+# Beyond the paper: the conditional diffusion model (gesture_lit/models/diffusion.py), against the paper's best
+# * and ** rows.
+DIFFUSION_ROW = "Diffusion"
 
 # "Paired differences": (row, the row it is compared with). Each difference is row - other, per training seed.
 PAIRS = [
@@ -106,6 +109,8 @@ PAIRS = [
     (KEPT_D_STEPS_ROW, "CGAN*"),
     (OFFICIAL_SCHEDULE_ROW, "Unrolled-CGAN*"),
     (VARIATING_TRAINING_ROW.format(F=40), "Proposed (F=40)**"),
+    (DIFFUSION_ROW, "Unrolled-CGAN*"),
+    (DIFFUSION_ROW, "Proposed (F=40)**"),
 ]
 # A difference is called resolved when |mean| > RESOLVED_SE x its SE over seeds and at least
 # RESOLVED_AGREEMENT of the seeds agree in sign (4 of 5).

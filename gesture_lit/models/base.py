@@ -44,6 +44,18 @@ from gesture_lit.eval.kde import kde_log_likelihood
 from gesture_lit.eval.plots import wrist_height_figure
 
 
+@torch.no_grad()
+def update_moving_average(average: torch.nn.Module, current: torch.nn.Module, decay: float, updates) -> None:
+    """One update of `average`'s weights towards `current`'s: average <- rate average + (1 - rate) current, with
+    the warm-up rate = min(decay, (1 + n) / (10 + n)) over the first n updates; `updates` (a 0-d integer
+    buffer of the model, n) is incremented in place."""
+    n = int(updates)
+    rate = min(decay, (1 + n) / (10 + n))
+    for mean, value in zip(average.parameters(), current.parameters()):
+        mean.lerp_(value, 1.0 - rate)
+    updates += 1
+
+
 class TrainingDiverged(RuntimeError):
     """A loss or parameter became NaN or infinite."""
 

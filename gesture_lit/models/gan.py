@@ -56,7 +56,7 @@ import torch.nn.functional as F
 
 from gesture_lit.data.batches import length_mask, masked_mean, split_batch
 from gesture_lit.eval.table import row_name
-from gesture_lit.models.base import GestureModule
+from gesture_lit.models.base import GestureModule, update_moving_average
 from gesture_lit.models.networks import Discriminator, Generator
 from gesture_lit.noise import make_noise
 
@@ -307,15 +307,11 @@ class GanModule(GestureModule):
         generator = self.generator_ema if self.generator_ema is not None else self.generator
         return generator(batch["speech"], noise.to(self.device), batch["lengths"])
 
-    @torch.no_grad()
     def _update_ema(self) -> None:
-        if self.generator_ema is None:
-            return
-        n = int(self.ema_updates)
-        decay = min(self.hparams.ema_decay, (1 + n) / (10 + n))
-        for average, current in zip(self.generator_ema.parameters(), self.generator.parameters()):
-            average.lerp_(current, 1.0 - decay)
-        self.ema_updates += 1
+        if self.generator_ema is not None:
+            update_moving_average(
+                self.generator_ema, self.generator, self.hparams.ema_decay, self.ema_updates
+            )
 
     # -- Algorithm 1 ------------------------------------------------------------------------------------
     def _fake(self, batch: dict, generator: torch.Generator | None = None) -> torch.Tensor:
