@@ -20,6 +20,8 @@ discriminator, no optimizer states): the shipped model (`gesture_lit/pretrained/
 
 from __future__ import annotations
 
+import importlib
+import pkgutil
 import re
 import zipfile
 from pathlib import Path
@@ -28,13 +30,16 @@ from typing import Any, NamedTuple
 import torch
 from lightning.pytorch.plugins.io import TorchCheckpointIO
 
+from gesture_lit import models
 from gesture_lit.atomic import atomic_open
 from gesture_lit.data.datamodule import MinMaxScaler
+from gesture_lit.models.base import MODEL_CLASSES
 
 # The model classes a checkpoint may name (the run config's model._target_): every GestureModule subclass
-# defined, the package's own by these imports.
-from gesture_lit.models import baseline, diffusion, gan  # noqa: F401
-from gesture_lit.models.base import MODEL_CLASSES
+# defined, the package's own by importing every module of gesture_lit.models (a new model's module needs no
+# line here).
+for _module in pkgutil.iter_modules(models.__path__):
+    importlib.import_module(f"{models.__name__}.{_module.name}")
 
 # Model arguments that change how a trained model generates, not what was trained: a run may set them anew.
 EVALUATION_MODEL_KEYS = ("eval_noise", "F", "p_repeat")
