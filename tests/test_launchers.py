@@ -105,10 +105,11 @@ def test_a_tiny_table1_through_the_submitit_launcher(tmp_path):
 
     jobs = {
         sweep: sorted(p.name for p in (out / sweep).iterdir() if p.name[0].isdigit())
-        for sweep in ("models", "proposed")
+        for sweep in ("models", "proposed", "diffusion")
     }
     assert [name.split("_")[0] for name in jobs["models"]] == ["0", "1", "2"]
     assert [name.split("_")[0] for name in jobs["proposed"]] == ["0", "1", "2", "3", "4"]
+    assert [name.split("_")[0] for name in jobs["diffusion"]] == ["0"]
     for sweep, names in jobs.items():
         for name in names:
             assert (out / sweep / name / ".hydra" / "overrides.yaml").is_file()
@@ -123,12 +124,12 @@ def test_a_tiny_table1_through_the_submitit_launcher(tmp_path):
 
     with open(out / "table1.csv", newline="") as f:
         rows = {r["row"]: r for r in csv.DictReader(f)}
-    assert list(rows) == ROW_ORDER
+    assert list(rows) == [*ROW_ORDER, "Diffusion"]
     assert (
         rows["Baseline"]["status"].startswith("failed")
         and "autoencoder_iterations" in rows["Baseline"]["status"]
     )
-    for name in ROW_ORDER:
+    for name in rows:
         if name != "Baseline":
             assert (
                 rows[name]["status"].startswith(("ok", "failed")) and "Error" not in rows[name]["status"]
