@@ -125,36 +125,22 @@ def test_bad_settings_are_one_clear_error(arguments, message):
     assert message in str(error.value)
 
 
-def test_an_iteration_is_its_denoising_steps_on_fresh_batches(tmp_path, shared_cache):
-    """model=diffusion through train.py on the tiny preset: `trainer.max_steps` counts iterations, each of
-    `denoising_steps_per_iteration` optimizer steps, each on its own batch; metrics.json, the checkpoint and the
-    moving average as for the GANs; the skeleton-keeping output keeps the bones."""
-    overrides = ["model=diffusion", "experiment=tiny", "model.denoising_steps_per_iteration=3"]
-    cfg = compose_config([*overrides, "net.skeleton_output=true"], tmp_path, shared_cache)
-    metrics = train(cfg)
-    written = json.loads((tmp_path / "metrics.json").read_text())
-    assert written["row"] == "Diffusion"
-    assert written["iterations"] == cfg.trainer.max_steps == 4
-    assert written["train"]["denoising_loss"] > 0.0
-    assert written["test"]["noise_spread"] > 0.0  # generation seeds draw different x_T, so different motion
-    assert metrics["test"]["kde_mean"] == pytest.approx(written["test"]["kde_mean"])
-    checkpoint = torch.load(tmp_path / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
-    assert checkpoint["global_step"] == 4 * 3
-    assert int(checkpoint["state_dict"]["ema_updates"]) == 4 * 3
-    assert checkpoint["config"]["model"]["_target_"] == "gesture_lit.models.diffusion.DiffusionModule"
-    assert written["test"]["bone_length_error"]["p95"] < 0.5  # cm: every sample keeps the skeleton
-
-
 @pytest.mark.slow
 def test_generate_writes_npy_bvh_and_video_from_a_diffusion_run(tmp_path, shared_cache):
-    """generate.py run=<a diffusion run> audio=<wav>: the same three files per sample as for a GAN run, and
-    two generation seeds give two different motions (two starting noises x_T)."""
+    """A diffusion run with the skeleton-keeping output (net.skeleton_output=true) keeps the bones; generate.py
+    run=<it> audio=<wav> writes the same three files per sample as for a GAN run, and two generation seeds give
+    two different motions (two starting noises x_T). (What every model's run writes, the diffusion model's
+    included: tests/test_training.py.)"""
     from test_generate import media_streams, tone_wav
 
     from gesture_lit.generate import main
 
     run = tmp_path / "run"
-    train(compose_config(["model=diffusion", "experiment=tiny"], run, shared_cache))
+    train(
+        compose_config(["model=diffusion", "experiment=tiny", "net.skeleton_output=true"], run, shared_cache)
+    )
+    written = json.loads((run / "metrics.json").read_text())
+    assert written["test"]["bone_length_error"]["p95"] < 0.5  # cm: every sample keeps the skeleton
     wav = tone_wav(tmp_path / "speech.wav")
     out = tmp_path / "out"
     assert main([f"ckpt={run}", f"audio={wav}", "samples=2", f"out={out}"]) == 0

@@ -72,8 +72,10 @@ def test_each_model_config_trains_and_writes_metrics(model, tmp_path, shared_cac
         assert standard["l1_sample_diversity"] == pytest.approx(0.0, abs=1e-9)
     else:
         assert written["test"]["noise_spread"] > 0.0
-    if model == "diffusion":
-        assert written["train"]["denoising_loss"] > 0.0
+    if model == "diffusion":  # an iteration is its 8 denoising steps, each updating the moving average
+        assert written["row"] == "Diffusion" and written["train"]["denoising_loss"] > 0.0
+        assert checkpoint["global_step"] == 8 * cfg.trainer.max_steps
+        assert int(checkpoint["state_dict"]["ema_updates"]) == 8 * cfg.trainer.max_steps
     elif model != "baseline":
         assert 0.0 < written["train"]["d_real"] < 1.0
     if model == "proposed":
