@@ -42,7 +42,7 @@ for _module in pkgutil.iter_modules(models.__path__):
     importlib.import_module(f"{models.__name__}.{_module.name}")
 
 # Model arguments that change how a trained model generates, not what was trained: a run may set them anew.
-EVALUATION_MODEL_KEYS = ("eval_noise", "F", "p_repeat")
+EVALUATION_MODEL_KEYS = ("eval_noise", "F", "p_repeat", "guidance_scale", "sampling_steps")
 
 # Hyper-parameters renamed since checkpoints were first written: old name -> today's. A checkpoint that
 # stores an old name loads with today's (the same setting, the same value), so every model trained before a

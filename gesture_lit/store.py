@@ -54,6 +54,8 @@ EVALUATION_ONLY_KEYS = (
     "model.eval_noise",
     "model.F",
     "model.p_repeat",
+    "model.guidance_scale",
+    "model.sampling_steps",
     "model.figure_every",
     "trainer.enable_progress_bar",
     "trainer.enable_model_summary",

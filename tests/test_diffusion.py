@@ -80,8 +80,36 @@ def test_hidden_speech_is_what_the_flag_says_and_guidance_extrapolates_from_it()
 
     model = DiffusionModule(channels=16, condition_dropout=0.1, guidance_scale=2.5, ema_decay=None)
     model.denoiser = denoiser
-    guided = model._predict(denoiser, batch["motion"], batch, t)
+    guided = model._predict(denoiser, batch["motion"], batch, t, model.hparams.guidance_scale)
     torch.testing.assert_close(guided, hidden + 2.5 * (heard - hidden))
+
+
+def test_dev_validation_samples_alike_whatever_the_evaluation_settings():
+    """guidance_scale and sampling_steps are evaluation settings: validation (which chooses the best
+    checkpoint) must give the same samples under any of them, and test-time generation must follow them."""
+    torch.manual_seed(0)
+    plain = DiffusionModule(channels=16, condition_dropout=0.1, ema_decay=None).eval()
+    other = DiffusionModule(
+        channels=16, condition_dropout=0.1, ema_decay=None, guidance_scale=3.0, sampling_steps=5
+    ).eval()
+    other.load_state_dict(plain.state_dict())
+    batch = batch_of([12, 7])
+    noise = plain.noise_for(batch, torch.Generator().manual_seed(1))
+    torch.testing.assert_close(
+        plain.validation_generate(batch, noise), other.validation_generate(batch, noise)
+    )
+    assert not torch.allclose(plain.generate(batch, noise), other.generate(batch, noise))
+
+
+def test_a_run_that_changes_only_the_sampling_reuses_the_trained_model(tmp_path, shared_cache):
+    store = tmp_path / "store"
+    common = ["model=diffusion", "experiment=tiny", f"paths.log_dir={store}"]
+    first = train(compose_config(common, tmp_path / "a", shared_cache))
+    guided = ["model.guidance_scale=2.0", "model.sampling_steps=5"]
+    second = train(compose_config([*common, *guided], tmp_path / "b", shared_cache))
+    assert first["checkpoint_source"] == "trained" and second["checkpoint_source"].startswith("reused")
+    assert second["test"]["kde_mean"] != first["test"]["kde_mean"]  # it did sample otherwise
+    assert len(list(store.glob("trained/*/model.ckpt"))) == 1
 
 
 def test_training_lowers_the_denoising_loss(tmp_path):

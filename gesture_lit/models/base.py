@@ -111,6 +111,12 @@ class GestureModule(L.LightningModule):
         """Noise of the kind this model generates with at evaluation time; None for deterministic models."""
         return None
 
+    def validation_generate(self, batch: dict, noise: torch.Tensor | None) -> torch.Tensor:
+        """Generation for dev validation; like `validation_noise_for` it must not depend on how the model is
+        evaluated afterwards (a model whose generation has its own evaluation settings overrides it).
+        Default: `generate`."""
+        return self.generate(batch, noise)
+
     def validation_noise_for(self, batch: dict, generator: torch.Generator) -> torch.Tensor | None:
         """Noise for dev validation. It must depend only on what is trained (not on how the model is evaluated
         afterwards): the best checkpoint is chosen by validation, and runs that differ only in evaluation
@@ -123,9 +129,11 @@ class GestureModule(L.LightningModule):
 
     def validation_step(self, batch: dict, batch_idx: int) -> None:
         generator = torch.Generator().manual_seed(self.validation_seed + batch_idx)
-        first = self.generate(batch, self.validation_noise_for(batch, generator))
+        first = self.validation_generate(batch, self.validation_noise_for(batch, generator))
         second = (
-            self.generate(batch, self.validation_noise_for(batch, generator)) if self.is_generative else first
+            self.validation_generate(batch, self.validation_noise_for(batch, generator))
+            if self.is_generative
+            else first
         )
         self._val_outputs.append(
             {

@@ -23,7 +23,9 @@ Sampling: DDIM (Song et al., "Denoising diffusion implicit models", ICLR 2021) w
 x_T, which is the model's noise (`noise_for`): generation seed k draws its own x_T, so samples differ by seed.
 Classifier-free guidance (Ho & Salimans, 2022): with `condition_dropout` > 0 training hides the speech (a
 flag channel says so) from that fraction of sequences; `guidance_scale` w > 1 then samples with
-x0 = x0_uncond + w (x0_cond - x0_uncond). w = 1 is plain conditional sampling.
+x0 = x0_uncond + w (x0_cond - x0_uncond). w = 1 is plain conditional sampling. `guidance_scale` and
+`sampling_steps` only change how a trained model samples: a run that changes only them reuses the trained model
+(`gesture_lit.store`), and dev validation samples with fixed settings (`validation_generate`).
 
 Budget: one iteration is `denoising_steps_per_iteration` optimizer steps, each on a fresh random batch (the
 data module concatenates them, `batches_per_iteration_of`), so `trainer.max_steps` counts iterations as for
@@ -44,6 +46,8 @@ from gesture_lit.eval.table import DIFFUSION_ROW
 from gesture_lit.models.base import GestureModule, update_moving_average
 from gesture_lit.models.networks import SkeletonPose, check_frames, check_lengths
 
+# DDIM steps of dev validation, whatever `sampling_steps` is (`DiffusionModule.validation_generate`).
+VALIDATION_SAMPLING_STEPS = 20
 # Dilations of the residual blocks: twice 1, 2, 4, 8 with kernel 3, a receptive field of 61 frames (3 s).
 DILATIONS = (1, 2, 4, 8, 1, 2, 4, 8)
 
@@ -201,34 +205,49 @@ class DiffusionModule(GestureModule):
         noise = torch.randn(len(lengths), max_len, self.hparams.pose_dim, generator=generator)
         return noise * length_mask(lengths.cpu(), max_len).unsqueeze(-1)
 
-    def _predict(self, denoiser, noisy, batch, t) -> torch.Tensor:
-        """x0 predicted at step t (B,), guided where `guidance_scale` != 1."""
+    def _predict(self, denoiser, noisy, batch, t, w: float) -> torch.Tensor:
+        """x0 predicted at step t (B,), guided with scale w where w != 1."""
         speech, lengths = batch["speech"], batch["lengths"]
         ones = torch.ones(len(lengths), device=noisy.device)
         conditional = denoiser(noisy, speech, ones, t, lengths)
-        w = self.hparams.guidance_scale
         if w == 1.0:
             return conditional
         unconditional = denoiser(noisy, speech, torch.zeros_like(ones), t, lengths)
         return unconditional + w * (conditional - unconditional)
 
     @torch.no_grad()
-    def generate(self, batch: dict, noise: torch.Tensor | None = None) -> torch.Tensor:
-        """Scaled poses (B, T, pose_dim) for the batch's speech by DDIM (eta = 0) from x_T = `noise` (drawn if
-        None), with the moving average of the denoiser's weights where `ema_decay` is set."""
+    def generate(
+        self,
+        batch: dict,
+        noise: torch.Tensor | None = None,
+        guidance_scale: float | None = None,
+        sampling_steps: int | None = None,
+    ) -> torch.Tensor:
+        """Scaled poses (B, T, pose_dim) for the batch's speech by DDIM (eta = 0) in `sampling_steps` steps (the
+        model's setting where None) from x_T = `noise` (drawn if None), guided by `guidance_scale` (likewise),
+        with the moving average of the denoiser's weights where `ema_decay` is set."""
         if noise is None:
             noise = self.noise_for(batch)
         denoiser = self.denoiser_ema if self.denoiser_ema is not None else self.denoiser
         hp = self.hparams
-        steps = torch.linspace(hp.diffusion_steps, 0, hp.sampling_steps + 1).round().long().tolist()
+        sampling_steps = hp.sampling_steps if sampling_steps is None else sampling_steps
+        guidance_scale = hp.guidance_scale if guidance_scale is None else guidance_scale
+        steps = torch.linspace(hp.diffusion_steps, 0, sampling_steps + 1).round().long().tolist()
         x = noise.to(self.device)
         x0 = x
         for t, t_next in zip(steps[:-1], steps[1:]):
             abar, abar_next = self.alpha_bars[t], self.alpha_bars[t_next]
-            x0 = self._predict(denoiser, x, batch, torch.full((len(x),), t, device=x.device))
+            x0 = self._predict(denoiser, x, batch, torch.full((len(x),), t, device=x.device), guidance_scale)
             eps = (x - abar.sqrt() * x0) / (1 - abar).sqrt()
             x = abar_next.sqrt() * x0 + (1 - abar_next).sqrt() * eps
         return x0
+
+    def validation_generate(self, batch: dict, noise: torch.Tensor | None) -> torch.Tensor:
+        """Dev validation samples unguided in `VALIDATION_SAMPLING_STEPS` steps, whatever `guidance_scale` and
+        `sampling_steps` say: those are evaluation settings (a run that changes only them reuses the trained
+        model, `gesture_lit.store`), so the best checkpoint, chosen by validation, must not depend on them."""
+        steps = min(VALIDATION_SAMPLING_STEPS, self.hparams.diffusion_steps)
+        return self.generate(batch, noise, guidance_scale=1.0, sampling_steps=steps)
 
     # -- training -----------------------------------------------------------------------------------------
     def _denoising_loss(self, batch: dict) -> torch.Tensor:
