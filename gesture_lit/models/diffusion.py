@@ -48,6 +48,8 @@ from gesture_lit.models.networks import SkeletonPose, check_frames, check_length
 
 # DDIM steps of dev validation, whatever `sampling_steps` is (`DiffusionModule.validation_generate`).
 VALIDATION_SAMPLING_STEPS = 20
+# Optimizer steps per iteration, each on a fresh batch (the constructor's default).
+DENOISING_STEPS_PER_ITERATION = 8
 # Dilations of the residual blocks: twice 1, 2, 4, 8 with kernel 3, a receptive field of 61 frames (3 s).
 DILATIONS = (1, 2, 4, 8, 1, 2, 4, 8)
 
@@ -138,7 +140,7 @@ class DiffusionModule(GestureModule):
     @classmethod
     def batches_per_iteration_of(cls, hparams) -> int:
         """One fresh random batch for each denoising step of an iteration."""
-        return int(hparams.get("denoising_steps_per_iteration") or 1)
+        return int(hparams.get("denoising_steps_per_iteration", DENOISING_STEPS_PER_ITERATION))
 
     def __init__(
         self,
@@ -147,7 +149,7 @@ class DiffusionModule(GestureModule):
         channels: int = 128,
         diffusion_steps: int = 100,
         sampling_steps: int = 20,
-        denoising_steps_per_iteration: int = 8,
+        denoising_steps_per_iteration: int = DENOISING_STEPS_PER_ITERATION,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         gradient_clip: float | None = 1.0,
@@ -189,8 +191,7 @@ class DiffusionModule(GestureModule):
             self.denoiser_ema = copy.deepcopy(self.denoiser).requires_grad_(False)
             self.register_buffer("ema_updates", torch.zeros((), dtype=torch.long))
         self.register_buffer("alpha_bars", cosine_alpha_bars(diffusion_steps).float(), persistent=False)
-        self.steps_per_iteration = denoising_steps_per_iteration
-        self.batches_per_iteration = denoising_steps_per_iteration
+        self.steps_per_iteration = denoising_steps_per_iteration  # each on its own batch
 
     def configure_optimizers(self):
         return torch.optim.Adam(
@@ -234,7 +235,6 @@ class DiffusionModule(GestureModule):
         guidance_scale = hp.guidance_scale if guidance_scale is None else guidance_scale
         steps = torch.linspace(hp.diffusion_steps, 0, sampling_steps + 1).round().long().tolist()
         x = noise.to(self.device)
-        x0 = x
         for t, t_next in zip(steps[:-1], steps[1:]):
             abar, abar_next = self.alpha_bars[t], self.alpha_bars[t_next]
             x0 = self._predict(denoiser, x, batch, torch.full((len(x),), t, device=x.device), guidance_scale)
@@ -265,7 +265,7 @@ class DiffusionModule(GestureModule):
         iteration = self.iteration + 1  # the one this step runs (its optimizer steps advance global_step)
         optimizer = self.optimizers()
         losses = []
-        for part in split_batch(batch, self.batches_per_iteration):
+        for part in split_batch(batch, self.steps_per_iteration):
             loss = self._denoising_loss(part)
             self.check_finite(denoising_loss=loss)
             optimizer.zero_grad()
