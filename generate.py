@@ -1,6 +1,6 @@
 """Generate gestures for speech: `python generate.py [ckpt=<run>] audio=<wav or folder> [key=value ...]`.
 
-A Hydra app on conf/generate.yaml (see gesture_lit/generate.py): `--help` lists the settings, `-m` sweeps.
+A Hydra app on conf/generate.yaml (see gesture_lit/commands/generate.py): `--help` lists the settings, `-m` sweeps.
 
 Examples:
     python generate.py audio=speech.wav                              # 3 samples from the newest run
@@ -14,7 +14,7 @@ from pathlib import Path
 
 os.environ.setdefault("GESTURE_LIT_ROOT", str(Path(__file__).resolve().parent))
 
-from gesture_lit.generate import main  # noqa: E402  (after GESTURE_LIT_ROOT: conf/paths reads it)
+from gesture_lit.commands.generate import main  # noqa: E402  (after GESTURE_LIT_ROOT: conf/paths reads it)
 
 if __name__ == "__main__":
     sys.exit(main())

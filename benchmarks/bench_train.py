@@ -30,7 +30,7 @@ import lightning as L
 import torch
 import torch.nn.functional as F
 
-from gesture_lit.memory import keep_freed_memory
+from gesture_lit.infra.memory import keep_freed_memory
 from gesture_lit.models.gan import GanModule
 from gesture_lit.models.networks import Discriminator, Generator
 

@@ -1,4 +1,4 @@
-# Entry config of python -m gesture_lit.coverage (gesture_lit/coverage.py): how much of a recording's speech
+# Entry config of python -m gesture_lit.commands.coverage (gesture_lit/workflows/coverage.py): how much of a recording's speech
 # features lie outside the range of a model's training speech (what generate.py warns about).
 defaults:
   - paths: default
@@ -22,6 +22,6 @@ hydra:
     name: coverage
   help:
     header: |
-      python -m gesture_lit.coverage: the % of each speech feature's frames outside a model's training range.
-        python -m gesture_lit.coverage audio=../shared/data/real/cmu_arctic          # the shipped model
-        python -m gesture_lit.coverage audio=speech.wav ckpt=outputs/runs/<date>/<run>
+      python -m gesture_lit.commands.coverage: the % of each speech feature's frames outside a model's training range.
+        python -m gesture_lit.commands.coverage audio=../shared/data/real/cmu_arctic          # the shipped model
+        python -m gesture_lit.commands.coverage audio=speech.wav ckpt=outputs/runs/<date>/<run>

@@ -1,4 +1,4 @@
-# Entry config of python -m gesture_lit.eval.curves (gesture_lit/eval/curves.py): learning curves of train.py
+# Entry config of python -m gesture_lit.commands.curves (gesture_lit/workflows/curves.py): learning curves of train.py
 # runs, read from their TensorBoard logs (tb/), as one PNG.
 defaults:
   - paths: default
@@ -20,6 +20,6 @@ hydra:
     name: curves
   help:
     header: |
-      python -m gesture_lit.eval.curves runs=<run folder or [folders]>: learning curves of train.py runs.
-        python -m gesture_lit.eval.curves 'runs=[outputs/runs/a,outputs/runs/b]' out=docs/results/curves.png
-        python -m gesture_lit.eval.curves runs=<GAN run> discriminator=true out=d_curves.png
+      python -m gesture_lit.commands.curves runs=<run folder or [folders]>: learning curves of train.py runs.
+        python -m gesture_lit.commands.curves 'runs=[outputs/runs/a,outputs/runs/b]' out=docs/results/curves.png
+        python -m gesture_lit.commands.curves runs=<GAN run> discriminator=true out=d_curves.png

@@ -1,4 +1,4 @@
-# Entry config of generate.py (gesture_lit/generate.py): gestures for any speech file with a trained run.
+# Entry config of generate.py (gesture_lit/commands/generate.py): gestures for any speech file with a trained run.
 # Each sample k writes <wav name>_sample<k>.npy (T x 33 positions, file units, 20 fps), .bvh (the full
 # skeleton, by inverse kinematics) and, with video, .mp4 (stick figure with the speech as sound track).
 defaults:
@@ -43,7 +43,7 @@ template: null
 # The template is another character: a map of conf/skeletons.yaml naming its nodes for the paper's 11 joints
 # (paper, cmu, zeggs_beat, genea2020, genea2022, rigify, reactidle), or auto: the first map whose names all exist
 # in the template. The motion is carried over bone by bone onto its proportions, units and axes (the links'
-# turns from the rest pose; gesture_lit/export.py), its other joints at rest. null: the template has the
+# turns from the rest pose; gesture_lit/workflows/export.py), its other joints at rest. null: the template has the
 # model's own joints and gets the positions as generated.
 skeleton: null
 # Also write an .mp4 per sample; null: where the video writer (the `video` extra, imageio-ffmpeg) is

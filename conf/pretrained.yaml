@@ -1,4 +1,4 @@
-# Entry config of python -m gesture_lit.pretrained (gesture_lit/pretrained/__init__.py): ship a finished run's
+# Entry config of python -m gesture_lit.commands.pretrained (gesture_lit/pretrained/__init__.py): ship a finished run's
 # model inside the package, as the model generate.py uses where no run is found (a maintainer's step; commit
 # both files it writes: gesture_lit/pretrained/default.ckpt and default.json).
 defaults:
@@ -17,6 +17,6 @@ hydra:
     name: pretrained
   help:
     header: |
-      python -m gesture_lit.pretrained run=<run folder>: the run's model becomes the shipped one.
-        python -m gesture_lit.pretrained "run='outputs/runs/<date>/<time>_seed=0'"   # quoted: the name holds =
-        python -m gesture_lit.pretrained run=<run> which=best
+      python -m gesture_lit.commands.pretrained run=<run folder>: the run's model becomes the shipped one.
+        python -m gesture_lit.commands.pretrained "run='outputs/runs/<date>/<time>_seed=0'"   # quoted: the name holds =
+        python -m gesture_lit.commands.pretrained run=<run> which=best

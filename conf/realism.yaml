@@ -1,4 +1,4 @@
-# Entry config of python -m gesture_lit.data.realism (gesture_lit/data/realism.py): how much a corpus's
+# Entry config of python -m gesture_lit.commands.realism (gesture_lit/data/realism.py): how much a corpus's
 # motion moves and when (mean displacement per joint, each coordinate's range, wrist speed in speech and in
 # pauses), to compare the embedded corpus with captured speech, or your own corpus with both.
 defaults:
@@ -18,7 +18,7 @@ hydra:
     name: realism
   help:
     header: |
-      python -m gesture_lit.data.realism: how a corpus's motion moves, beside captured speech's figures.
-        python -m gesture_lit.data.realism                          # the embedded corpus (version 3)
-        python -m gesture_lit.data.realism data=synthetic_v2        # version 2
-        python -m gesture_lit.data.realism data=folder data.corpus.root=/path out=figures.json
+      python -m gesture_lit.commands.realism: how a corpus's motion moves, beside captured speech's figures.
+        python -m gesture_lit.commands.realism                          # the embedded corpus (version 3)
+        python -m gesture_lit.commands.realism data=synthetic_v2        # version 2
+        python -m gesture_lit.commands.realism data=folder data.corpus.root=/path out=figures.json

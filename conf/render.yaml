@@ -1,4 +1,4 @@
-# Entry config of python -m gesture_lit.render (gesture_lit/render.py): a stick-figure video (front and side
+# Entry config of python -m gesture_lit.commands.render (gesture_lit/workflows/render.py): a stick-figure video (front and side
 # views, the speech as sound track) of generated or recorded motion.
 defaults:
   - paths: default
@@ -8,7 +8,7 @@ defaults:
 # Names the folder of a multirun's jobs: ${paths.log_dir}/<task_name>/multiruns/ (conf/hydra/command.yaml).
 task_name: rendered
 
-# The motion (required; `python -m gesture_lit.render <file>` is short for motion=<file>): a .npy of (T, 33)
+# The motion (required; `python -m gesture_lit.commands.render <file>` is short for motion=<file>): a .npy of (T, 33)
 # positions (the 11 upper-body joints, joint-major x, y, z) at `fps`, or a .bvh (the FK positions of every
 # node, translation channels applied, drawn with the bones of its hierarchy, resampled to 20 fps).
 motion: ???
@@ -26,7 +26,7 @@ hydra:
     name: render
   help:
     header: |
-      python -m gesture_lit.render: a stick-figure video (.mp4, with sound) of a .npy or .bvh motion.
-        python -m gesture_lit.render motion.npy audio=speech.wav     # writes motion.mp4 beside it
-        python -m gesture_lit.render motion=clip.bvh max_seconds=10 size=640x320 out=clip.mp4
-        python -m gesture_lit.render -m motion=a.npy,b.npy           # a multirun: each job in its own folder
+      python -m gesture_lit.commands.render: a stick-figure video (.mp4, with sound) of a .npy or .bvh motion.
+        python -m gesture_lit.commands.render motion.npy audio=speech.wav     # writes motion.mp4 beside it
+        python -m gesture_lit.commands.render motion=clip.bvh max_seconds=10 size=640x320 out=clip.mp4
+        python -m gesture_lit.commands.render -m motion=a.npy,b.npy           # a multirun: each job in its own folder

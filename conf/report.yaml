@@ -1,4 +1,4 @@
-# Entry config of python -m gesture_lit.report (gesture_lit/report.py): one self-contained HTML page of a
+# Entry config of python -m gesture_lit.commands.report (gesture_lit/workflows/report.py): one self-contained HTML page of a
 # training run, to open in any browser (every figure and video is inside the file).
 defaults:
   - paths: default
@@ -26,7 +26,7 @@ hydra:
     name: report
   help:
     header: |
-      python -m gesture_lit.report run=<run folder>: one HTML page of a run (metrics beside the references,
+      python -m gesture_lit.commands.report run=<run folder>: one HTML page of a run (metrics beside the references,
       the learning curve, the frame strip, test utterances as videos with their speech), self-contained.
-        python -m gesture_lit.report run=outputs/runs/<date>/<time>_<overrides>     # writes <run>/report.html
-        python -m gesture_lit.report run=<run> utterances=3 samples=2 out=/tmp/report.html
+        python -m gesture_lit.commands.report run=outputs/runs/<date>/<time>_<overrides>     # writes <run>/report.html
+        python -m gesture_lit.commands.report run=<run> utterances=3 samples=2 out=/tmp/report.html

@@ -1,4 +1,4 @@
-# Entry config of python -m gesture_lit.eval.score (gesture_lit/eval/score.py): any system's motion scored
+# Entry config of python -m gesture_lit.commands.score (gesture_lit/workflows/score.py): any system's motion scored
 # against a corpus as Table 1 scores a model (the KDE protocol, the motion measures, FGD, BC, the timing
 # score, L1 diversity, CCA), printed and written as JSON.
 defaults:
@@ -44,7 +44,7 @@ hydra:
     name: score
   help:
     header: |
-      python -m gesture_lit.eval.score: score any system's motion against a corpus, as Table 1 does.
-        python -m gesture_lit.eval.score generated=outputs/generated/audio1092 real=.cache/synthetic
-        python -m gesture_lit.eval.score generated=<folder of .bvh/.npy> real=<folder of .wav + .bvh> reference=.cache/fgd/<key>.pt
+      python -m gesture_lit.commands.score: score any system's motion against a corpus, as Table 1 does.
+        python -m gesture_lit.commands.score generated=outputs/generated/audio1092 real=.cache/synthetic
+        python -m gesture_lit.commands.score generated=<folder of .bvh/.npy> real=<folder of .wav + .bvh> reference=.cache/fgd/<key>.pt
       Writes every score (KDE protocol, motion measures, FGD, BC, timing, L1 diversity, CCA) to out= as JSON.

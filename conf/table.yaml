@@ -1,4 +1,4 @@
-# Entry config of python -m gesture_lit.eval.table (gesture_lit/eval/table.py): Table 1 from the job folders of
+# Entry config of python -m gesture_lit.commands.table (gesture_lit/workflows/table.py): Table 1 from the job folders of
 # any sweeps of train.py (sweeps/table1.py runs them and calls the same code).
 defaults:
   - paths: default
@@ -19,6 +19,6 @@ hydra:
     name: table
   help:
     header: |
-      python -m gesture_lit.eval.table: Table 1 (table1.md, table1.csv) from train.py sweep folders.
-        python -m gesture_lit.eval.table sweeps=outputs/table1/<date>                  # a sweeps/table1.py folder
-        python -m gesture_lit.eval.table 'sweeps=[outputs/a/models,outputs/b/proposed]' out=docs/results
+      python -m gesture_lit.commands.table: Table 1 (table1.md, table1.csv) from train.py sweep folders.
+        python -m gesture_lit.commands.table sweeps=outputs/table1/<date>                  # a sweeps/table1.py folder
+        python -m gesture_lit.commands.table 'sweeps=[outputs/a/models,outputs/b/proposed]' out=docs/results

@@ -20,7 +20,7 @@ defaults:
   # What a preset sets for one corpus only, where conf/experiment_data/<experiment>_<data>.yaml exists (the tiny
   # preset's corpus sizes are the embedded corpus's own keys: data=folder experiment=tiny must not get them).
   - optional experiment_data: ${experiment}_${data}
-  # The standard metrics' settings (conf/metrics/standard.yaml), shared with python -m gesture_lit.eval.score.
+  # The standard metrics' settings (conf/metrics/standard.yaml), shared with python -m gesture_lit.commands.score.
   - metrics@eval.gesture_metrics: standard
 
 task_name: train
@@ -36,7 +36,7 @@ torch_threads: 1
 # next LSTM call faults its pages in again): faster at the paper's sizes on whole sequences, no change at the
 # quick preset's 3 s training crops; it costs memory (the heap fragments and is not returned; figures in
 # docs/method.md, "The bi-LSTM engine"). No effect where the C library is not glibc; false leaves malloc
-# alone. See gesture_lit/memory.py.
+# alone. See gesture_lit/infra/memory.py.
 keep_freed_memory: true
 
 # Shared network sizes; each model config takes the ones it uses.
@@ -95,7 +95,7 @@ baseline:
 
 # The run's report, report.html in the run folder: one self-contained HTML page (metrics beside the references,
 # the learning curve, the frame strip, these test utterances as videos with their speech; conf/report.yaml says
-# what each key is, and `python -m gesture_lit.report run=<run folder>` writes one for any run). About 10-30 s of
+# what each key is, and `python -m gesture_lit.commands.report run=<run folder>` writes one for any run). About 10-30 s of
 # rendering at the end of a run; null: no report.
 report:
   utterances: 2
@@ -144,3 +144,8 @@ eval:
   # The field's standard gesture metrics beside the KDE (FGD, beat consistency, L1 diversity, CCA) for the
   # test split, every reference row and each dev validation (TensorBoard val/fgd, val/bc): the settings are
   # conf/metrics/standard.yaml's (put here by the defaults list above); eval.gesture_metrics=null turns them off.
+
+# The run log is <run folder>/train.log whichever module runs the app (gesture_lit/commands/train.py).
+hydra:
+  job:
+    name: train

@@ -5,7 +5,7 @@ import stat
 
 import pytest
 
-from gesture_lit.atomic import atomic_open, write_json_atomic
+from gesture_lit.infra.atomic import atomic_open, write_json_atomic
 
 
 @pytest.mark.parametrize("mask", [0o022, 0o077, 0o002])
@@ -89,7 +89,7 @@ def test_a_copy_that_fails_midway_leaves_no_file(tmp_path, monkeypatch):
     import errno
     import shutil
 
-    from gesture_lit.atomic import copy_file_atomic
+    from gesture_lit.infra.atomic import copy_file_atomic
 
     source = tmp_path / "last.ckpt"
     source.write_bytes(b"x" * 100_000)

@@ -330,7 +330,7 @@ def assert_one_line_failure(result: subprocess.CompletedProcess, log: Path, *fra
     the run folder marked failed (metrics.json with the error, the traceback in error.txt), no checkpoint."""
     output = result.stdout + result.stderr
     assert result.returncode == 2 and "Traceback" not in output, output[-3000:]
-    (line,) = [line for line in output.splitlines() if "[ERROR]" in line]
+    (line,) = [line for line in output.splitlines() if line.startswith("train: ")]  # the runner's one line
     assert all(fragment in line for fragment in fragments), line
     (metrics,) = log.rglob("metrics.json")
     recorded = json.loads(metrics.read_text())
@@ -389,7 +389,7 @@ def test_bvh_with_no_frames_names_the_file(tmp_path):
 def test_bad_numbers_fail_before_anything_runs_naming_the_key(override, key, tmp_path):
     from conftest import compose_config
 
-    from gesture_lit.training import check_config
+    from gesture_lit.workflows.training import check_config
 
     with pytest.raises(ValueError, match=rf"^{re.escape(key)} must be a finite number"):
         check_config(compose_config(["noise=variating", override], tmp_path, tmp_path / "cache"))
@@ -425,7 +425,7 @@ def test_bad_numbers_fail_before_anything_runs_naming_the_key(override, key, tmp
 def test_bad_sizes_and_choices_fail_before_anything_runs_naming_the_key(overrides, message, tmp_path):
     from conftest import compose_config
 
-    from gesture_lit.training import check_config
+    from gesture_lit.workflows.training import check_config
 
     with pytest.raises(ValueError, match=f"^{re.escape(message)}"):
         check_config(compose_config(overrides, tmp_path, tmp_path / "cache"))
@@ -448,7 +448,7 @@ def test_a_full_disk_is_one_line_exit_2_and_marks_the_run_failed(tmp_path):
 
     from conftest import compose_config
 
-    from gesture_lit.training import build_datamodule
+    from gesture_lit.workflows.training import build_datamodule
 
     def limited() -> None:  # 60 KB per file: the corpus's WAVs and a checkpoint are larger
         resource.setrlimit(resource.RLIMIT_FSIZE, (60 * 1024, 60 * 1024))
@@ -471,7 +471,7 @@ def test_a_full_disk_is_one_line_exit_2_and_marks_the_run_failed(tmp_path):
         result = train_limited(cache, run)
         output = result.stdout + result.stderr
         assert result.returncode == 2 and "Traceback" not in output, output[-3000:]
-        (line,) = [line for line in output.splitlines() if "[ERROR]" in line]
+        (line,) = [line for line in output.splitlines() if line.startswith("train: ")]  # the runner's one line
         assert "OSError: [Errno 27] File too large" in line and named in line and str(run) in line
         recorded = json.loads((run / "metrics.json").read_text())
         assert recorded["status"] == "failed" and "File too large" in recorded["error"]
@@ -496,7 +496,7 @@ def test_trainer_gpu_without_a_gpu_is_one_line_before_any_data_work(tmp_path, mo
     """Issue 34, 11."""
     from conftest import compose_config
 
-    import gesture_lit.training as training
+    import gesture_lit.workflows.training as training
 
     def no_data_work(cfg):
         raise AssertionError("the data were prepared")
@@ -565,7 +565,7 @@ def test_a_wav_whose_header_claims_more_than_it_holds_is_one_line_naming_it(tmp_
 def test_noise_settings_that_cannot_act_fail_naming_the_key(overrides, message, tmp_path):
     from conftest import compose_config
 
-    from gesture_lit.training import check_config
+    from gesture_lit.workflows.training import check_config
 
     with pytest.raises(ValueError, match=f"^{re.escape(message)}"):
         check_config(compose_config(overrides, tmp_path, tmp_path / "cache"))

@@ -6,9 +6,9 @@ import torch
 from conftest import compose_config
 from test_generate import tone_wav
 
-from gesture_lit.checkpoint import CheckpointError, load_model, load_run
-from gesture_lit.generate import main
-from gesture_lit.training import train
+from gesture_lit.commands.generate import main
+from gesture_lit.workflows.checkpoint import CheckpointError, load_model, load_run
+from gesture_lit.workflows.training import train
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +31,7 @@ def test_a_config_naming_a_function_runs_nothing(checkpoint, tmp_path):
 
     def point_the_corpus_at_a_writer(state):
         state["config"]["data"]["corpus"] = {
-            "_target_": "gesture_lit.atomic.write_text_atomic",
+            "_target_": "gesture_lit.infra.atomic.write_text_atomic",
             "path": str(target),
             "text": "x",
         }
@@ -46,7 +46,7 @@ def test_a_config_naming_a_function_runs_nothing(checkpoint, tmp_path):
 
 
 @pytest.mark.parametrize(
-    "target", ["builtins.print", "shutil.copyfile", "gesture_lit.atomic.write_text_atomic"]
+    "target", ["builtins.print", "shutil.copyfile", "gesture_lit.infra.atomic.write_text_atomic"]
 )
 def test_a_model_class_outside_the_allow_list_is_refused(checkpoint, tmp_path, target, capsys):
     def rename_the_model(state):
@@ -151,8 +151,8 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line_without_torchs_advice(tmp_p
 def test_a_generation_checkpoint_takes_the_evaluation_settings_of_the_run_that_ships_it(tmp_path):
     """A Proposed run that reused the unrolled CGAN's stored model ships it generating as the run was
     evaluated: the settings replace the stored ones in the hyper-parameters and in the config."""
-    from gesture_lit.checkpoint import read_checkpoint, write_generation_checkpoint
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+    from gesture_lit.workflows.checkpoint import read_checkpoint, write_generation_checkpoint
 
     target = write_generation_checkpoint(
         SHIPPED_CHECKPOINT, tmp_path / "g.ckpt", {"eval_noise": "repeat", "F": 20, "p_repeat": None}

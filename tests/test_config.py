@@ -29,7 +29,7 @@ def test_model_options_reach_the_model_config(tmp_path):
 
 
 def test_a_learning_rate_schedule_is_part_of_the_signature_and_a_constant_rate_keeps_the_old_one(tmp_path):
-    from gesture_lit.store import training_signature
+    from gesture_lit.workflows.store import training_signature
 
     def signature(*overrides):
         return training_signature(compose_config(list(overrides), tmp_path, tmp_path / "cache"))
@@ -44,7 +44,7 @@ def test_a_learning_rate_schedule_is_part_of_the_signature_and_a_constant_rate_k
 
 
 def test_a_variety_window_reaches_the_model_and_the_signature_and_null_keeps_the_old_one(tmp_path):
-    from gesture_lit.store import training_signature
+    from gesture_lit.workflows.store import training_signature
 
     cfg = compose_config(["gan.variety_window=20"], tmp_path, tmp_path / "cache")
     assert cfg.model.variety_window == 20
@@ -58,7 +58,7 @@ def test_a_variety_window_reaches_the_model_and_the_signature_and_null_keeps_the
 
 
 def test_a_velocity_discriminator_reaches_the_model_and_the_signature_and_off_keeps_the_old_one(tmp_path):
-    from gesture_lit.store import training_signature
+    from gesture_lit.workflows.store import training_signature
 
     on = compose_config(["gan.discriminator_velocity=true"], tmp_path, tmp_path / "cache")
     off = compose_config(["gan.discriminator_velocity=false"], tmp_path, tmp_path / "cache")
@@ -72,7 +72,7 @@ def test_a_velocity_discriminator_reaches_the_model_and_the_signature_and_off_ke
 
 
 def test_the_chunk_length_is_part_of_the_training_signature_only_when_training_uses_it(tmp_path):
-    from gesture_lit.store import training_signature
+    from gesture_lit.workflows.store import training_signature
 
     def signature(*overrides):
         return training_signature(compose_config(list(overrides), tmp_path, tmp_path / "cache"))
@@ -87,7 +87,7 @@ def test_the_chunk_length_is_part_of_the_training_signature_only_when_training_u
 
 
 def test_the_embedded_corpus_trains_one_signature_wherever_the_repository_is(tmp_path):
-    from gesture_lit.store import training_signature
+    from gesture_lit.workflows.store import training_signature
 
     def signature(folder, *overrides):
         return training_signature(compose_config(list(overrides), folder, folder / "cache"))
@@ -106,7 +106,7 @@ def test_the_embedded_corpus_trains_one_signature_wherever_the_repository_is(tmp
 def test_ablation_runs_name_their_table_rows(tmp_path):
     from omegaconf import OmegaConf
 
-    from gesture_lit.training import table_row
+    from gesture_lit.workflows.training import table_row
 
     def row(**hparams):
         defaults = dict(unroll_steps=5, unroll_style="paper", eval_noise="repeat", train_noise="repeat", F=40)
@@ -147,7 +147,7 @@ def test_every_corpus_option_keeps_the_shared_base(tmp_path):
 
 
 def test_a_setting_of_another_model_does_not_change_a_models_training_signature(tmp_path):
-    from gesture_lit.store import training_signature
+    from gesture_lit.workflows.store import training_signature
 
     def signature(*overrides):
         return training_signature(compose_config(list(overrides), tmp_path, tmp_path / "cache"))

@@ -3,7 +3,8 @@ import json
 import numpy as np
 import pytest
 
-from gesture_lit.eval.curves import learning_curve_figure, main, read_scalars, run_label
+from gesture_lit.commands.curves import main
+from gesture_lit.workflows.curves import learning_curve_figure, read_scalars, run_label
 
 pytest.importorskip("tensorboard")
 
@@ -78,7 +79,7 @@ def test_a_folder_without_logs_is_one_error(tmp_path, capsys):
 def test_the_discriminator_figure_has_a_panel_per_run_with_its_three_curves(tmp_path):
     from torch.utils.tensorboard import SummaryWriter
 
-    from gesture_lit.eval.curves import DISCRIMINATOR_TAGS, discriminator_figure
+    from gesture_lit.workflows.curves import DISCRIMINATOR_TAGS, discriminator_figure
 
     runs = {}
     for name, tags in (("a", list(DISCRIMINATOR_TAGS)), ("b", ["val/d_real_dev"])):

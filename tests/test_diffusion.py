@@ -10,7 +10,7 @@ import torch
 from conftest import compose_config
 
 from gesture_lit.models.diffusion import Denoiser, DiffusionModule, cosine_alpha_bars
-from gesture_lit.training import train
+from gesture_lit.workflows.training import train
 
 
 def batch_of(lengths, speech_dim=6, pose_dim=33, seed=0):
@@ -161,7 +161,7 @@ def test_generate_writes_npy_bvh_and_video_from_a_diffusion_run(tmp_path, shared
     included: tests/test_training.py.)"""
     from test_generate import media_streams, tone_wav
 
-    from gesture_lit.generate import main
+    from gesture_lit.commands.generate import main
 
     run = tmp_path / "run"
     train(

@@ -1,4 +1,4 @@
-"""Tests for gesture_lit.export: Euler conversion and positions -> BVH by inverse kinematics."""
+"""Tests for gesture_lit.workflows.export: Euler conversion and positions -> BVH by inverse kinematics."""
 
 import numpy as np
 import pytest
@@ -7,7 +7,7 @@ from scipy.spatial.transform import Rotation
 from gesture_lit.data.bvh import Bvh, BvhJoint, forward_kinematics, load_bvh, resample
 from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 from gesture_lit.data.synthetic_skeleton import skeleton_joints
-from gesture_lit.export import (
+from gesture_lit.workflows.export import (
     euler_to_matrix,
     export_bvh,
     matrix_to_euler,

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from conftest import compose_config
 
+from gesture_lit.commands.generate import main
 from gesture_lit.data.bvh import load_bvh
-from gesture_lit.generate import main
-from gesture_lit.training import train
+from gesture_lit.workflows.training import train
 
 JOINTS = [
     "Spine",
@@ -66,7 +66,7 @@ def speech_file(tmp_path, request):
 
 
 def media_streams(path):
-    from gesture_lit.render import ffmpeg_executable
+    from gesture_lit.workflows.render import ffmpeg_executable
 
     info = subprocess.run(
         [ffmpeg_executable(), "-hide_banner", "-i", str(path)], capture_output=True, text=True
@@ -137,9 +137,9 @@ def one_line_error(capsys) -> str:
 
 
 def test_without_the_video_writer_video_defaults_to_off_and_says_so(tmp_path, capsys, monkeypatch):
-    import gesture_lit.generate
+    import gesture_lit.commands.generate
 
-    monkeypatch.setattr(gesture_lit.generate, "video_writer_available", lambda: False)
+    monkeypatch.setattr(gesture_lit.commands.generate, "video_writer_available", lambda: False)
     out = tmp_path / "out"
     assert shipped(tmp_path, f"out={out}") == 0
     captured = capsys.readouterr()
@@ -371,7 +371,7 @@ def test_each_speech_file_gets_a_noise_draw_of_its_own(tmp_path, capsys):
 
 
 def test_outside_range_fractions_counts_the_frames_beyond_either_bound_per_column():
-    from gesture_lit.coverage import outside_range_fractions
+    from gesture_lit.workflows.coverage import outside_range_fractions
 
     frames = np.array([[0.0, 5.0], [1.0, 5.0], [2.0, 5.0], [3.0, 9.0]])
     fractions = outside_range_fractions(frames, low=[0.0, 6.0], high=[2.0, 6.0])
@@ -382,8 +382,8 @@ def test_outside_range_fractions_counts_the_frames_beyond_either_bound_per_colum
 
 
 def test_coverage_warning_names_each_feature_over_the_limit():
-    from gesture_lit.coverage import coverage_warning
     from gesture_lit.data.datamodule import MinMaxScaler
+    from gesture_lit.workflows.coverage import coverage_warning
 
     scaler = MinMaxScaler(np.zeros(6), np.ones(6))
     frames = np.full((50, 6), 0.5)
@@ -420,10 +420,10 @@ def test_a_pure_high_tone_is_warned_about_naming_f0(tmp_path, capsys):
 def test_speech_inside_the_training_range_gives_no_warning(tmp_path, capsys):
     """The test tone lies inside the shipped model's range; and any WAV is inside the range of its own
     features (the check against a scaler fitted on them)."""
-    from gesture_lit.coverage import coverage_warning
     from gesture_lit.data.datamodule import MinMaxScaler
-    from gesture_lit.inference import speech_features
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+    from gesture_lit.workflows.coverage import coverage_warning
+    from gesture_lit.workflows.inference import speech_features
 
     wav = tone_wav(tmp_path / "speech.wav")
     assert (
@@ -445,9 +445,9 @@ ARCTIC_OUTSIDE = {
 def test_the_coverage_command_gives_the_shipped_models_figures_on_the_cmu_arctic_recordings(capsys):
     from conftest import REAL_DATA
 
-    from gesture_lit.coverage import main as coverage_main
-    from gesture_lit.coverage import measure, pooled
+    from gesture_lit.commands.coverage import main as coverage_main
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+    from gesture_lit.workflows.coverage import measure, pooled
 
     folder = REAL_DATA / "cmu_arctic"
     if not folder.is_dir():
@@ -470,7 +470,10 @@ def test_the_coverage_command_gives_the_shipped_models_figures_on_the_cmu_arctic
 
 def test_the_coverage_command_is_a_hydra_app_with_help():
     result = subprocess.run(
-        [sys.executable, "-m", "gesture_lit.coverage", "--help"], capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "gesture_lit.commands.coverage", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert result.returncode == 0, result.stderr
     assert "audio: ???" in result.stdout and "ckpt: null" in result.stdout
@@ -500,10 +503,10 @@ def test_generate_onto_the_shipped_bvh_characters(tmp_path, capsys, bvh, expecte
     from conftest import REAL_DATA, REPO_ROOT
     from test_export import nodes_at_rest, rotation_columns
 
-    from gesture_lit.checkpoint import load_run
     from gesture_lit.data.skeleton import map_joints, skeleton_from_data
-    from gesture_lit.export import retarget_positions
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+    from gesture_lit.workflows.checkpoint import load_run
+    from gesture_lit.workflows.export import retarget_positions
 
     path = REAL_DATA / bvh
     if not path.is_file():
@@ -688,9 +691,9 @@ def test_a_killed_runs_temporaries_and_incomplete_set_are_cleaned_up_by_the_next
 
 def test_a_set_being_written_is_marked_incomplete_until_every_file_is_written(tmp_path, capsys, monkeypatch):
     """Issue 34, 4: while generate.py writes (and where a kill stops it), a marker names the set."""
-    import gesture_lit.generate
+    import gesture_lit.commands.generate
 
-    real_export, seen = gesture_lit.generate.export_bvh, []
+    real_export, seen = gesture_lit.commands.generate.export_bvh, []
 
     def export_and_look(path, *args, **kwargs):
         seen.append(sorted(p.name for p in path.parent.glob("generate-incomplete.*.txt")))
@@ -700,7 +703,7 @@ def test_a_set_being_written_is_marked_incomplete_until_every_file_is_written(tm
 
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
 
-    monkeypatch.setattr(gesture_lit.generate, "export_bvh", export_and_look)
+    monkeypatch.setattr(gesture_lit.commands.generate, "export_bvh", export_and_look)
     folder, out = tmp_path / "speech", tmp_path / "out"
     folder.mkdir()
     for stem in ("a", "b"):  # two speech files, one output folder: one marker names both sets

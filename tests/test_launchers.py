@@ -11,8 +11,8 @@ import sys
 import pytest
 from conftest import REPO_ROOT, run_table1_script
 
-from gesture_lit.eval.table import ROW_ORDER
-from gesture_lit.launchers import slurm_gpus
+from gesture_lit.infra.launchers import slurm_gpus
+from gesture_lit.workflows.table import ROW_ORDER
 
 pytest.importorskip(
     "hydra_plugins.hydra_submitit_launcher", reason="needs the launchers extra (make installs it)"
@@ -25,7 +25,7 @@ def slurm_launcher(overrides: list[str], tmp_path) -> dict:
     from hydra.core.hydra_config import HydraConfig
     from omegaconf import OmegaConf
 
-    from gesture_lit import naming
+    from gesture_lit.infra import naming
 
     naming.register_resolvers()
     with initialize_config_dir(str(REPO_ROOT / "conf"), version_base="1.3"):

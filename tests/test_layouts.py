@@ -75,7 +75,7 @@ def test_a_missing_layout_folder_is_named(tmp_path):
 
 def prepared(overrides: list[str], tmp_path: Path):
     """The data module `python train.py <overrides>` would build, prepared and set up."""
-    from gesture_lit.training import build_datamodule
+    from gesture_lit.workflows.training import build_datamodule
 
     return build_datamodule(compose_config(["data.progress=false", *overrides], tmp_path, tmp_path / "cache"))
 

@@ -1,4 +1,4 @@
-"""Tests for gesture_lit.memory: freed blocks stay in the process, so a reallocation faults no pages in."""
+"""Tests for gesture_lit.infra.memory: freed blocks stay in the process, so a reallocation faults no pages in."""
 
 import json
 import platform
@@ -14,7 +14,7 @@ import pytest
 ROUND_TRIP = """
 import json, resource, sys
 import torch
-from gesture_lit.memory import keep_freed_memory
+from gesture_lit.infra.memory import keep_freed_memory
 
 applied = keep_freed_memory() if sys.argv[1] == "keep" else None
 torch.empty(16 * 2**20).fill_(1.0)  # 64 MiB, freed at once

@@ -5,7 +5,7 @@ import os
 import pytest
 from conftest import run_train_script
 
-from gesture_lit.naming import MAX_NAME_CHARACTERS, safe_dirname
+from gesture_lit.infra.naming import MAX_NAME_CHARACTERS, safe_dirname
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,4 @@
-"""Tests for gesture_lit.noise: Algorithm 2 chunk structure, seeding, repeat statistics, argument checks."""
+"""Tests for gesture_lit.models.noise: Algorithm 2 chunk structure, seeding, repeat statistics, argument checks."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from gesture_lit.noise import make_noise, repeat_noise, variating_noise, variating_noise_batch
+from gesture_lit.models.noise import make_noise, repeat_noise, variating_noise, variating_noise_batch
 
 
 def seeded(seed: int) -> torch.Generator:
@@ -174,8 +174,8 @@ def test_make_noise_dispatch():
 
 
 def test_one_integer_check_serves_noise_kde_and_the_commands():
-    from gesture_lit.checks import check_integer
     from gesture_lit.eval.kde import kde_log_likelihood
+    from gesture_lit.infra.checks import check_integer
 
     assert check_integer(np.int64(3), "n") == 3 and check_integer(-2, "seed", None) == -2
     for bad in (0, 1.0, True, "2"):

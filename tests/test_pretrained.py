@@ -9,11 +9,12 @@ import pytest
 from conftest import REPO_ROOT, compose_config
 from test_generate import tone_wav
 
-from gesture_lit.checkpoint import load_model, read_checkpoint
 from gesture_lit.data.bvh import load_bvh
 from gesture_lit.data.skeleton import joint_parents, link_lengths
-from gesture_lit.pretrained import SHIPPED_CHECKPOINT, SHIPPED_FACTS, ship
-from gesture_lit.training import train
+from gesture_lit.pretrained import SHIPPED_CHECKPOINT, SHIPPED_FACTS
+from gesture_lit.workflows.checkpoint import load_model, read_checkpoint
+from gesture_lit.workflows.ship import ship
+from gesture_lit.workflows.training import train
 
 
 def test_the_shipped_model_is_small_and_carries_what_generation_needs():
@@ -93,7 +94,7 @@ def test_a_run_that_reused_a_trained_model_ships_the_store_entry(tmp_path, share
 def test_shipping_takes_the_runs_plain_settings_and_refuses_a_resolvers(tmp_path):
     """Issue 34, rough edges: ${oc.env:HOME} in a run's .hydra/config.yaml was resolved on the maintainer's
     machine into the shipped checkpoint."""
-    from gesture_lit.pretrained import evaluation_settings
+    from gesture_lit.workflows.ship import evaluation_settings
 
     run = tmp_path / "run"
     (run / ".hydra").mkdir(parents=True)
@@ -110,9 +111,9 @@ def test_shipping_takes_the_runs_plain_settings_and_refuses_a_resolvers(tmp_path
 
 
 def test_the_shipping_command_refuses_an_unfinished_run_in_one_line(tmp_path, capsys):
-    """`python -m gesture_lit.pretrained run=<folder>` is a Hydra app: a run that has not finished (no
+    """`python -m gesture_lit.commands.pretrained run=<folder>` is a Hydra app: a run that has not finished (no
     metrics.json) is one line and exit status 2, and the shipped files stay as they were."""
-    from gesture_lit.pretrained import main
+    from gesture_lit.commands.pretrained import main
 
     before = SHIPPED_FACTS.read_bytes()
     (tmp_path / "run").mkdir()

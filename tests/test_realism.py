@@ -48,7 +48,7 @@ def test_wrist_speed_is_split_by_the_pauses_of_the_intensity():
 def test_the_realism_command_writes_the_figures_of_a_split(tmp_path, capsys):
     import json
 
-    from gesture_lit.data.realism import main
+    from gesture_lit.commands.realism import main
 
     tiny = [
         f"paths.cache_dir={tmp_path / 'cache'}",

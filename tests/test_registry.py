@@ -7,7 +7,7 @@ import os
 
 from conftest import REPO_ROOT, run_train_script
 
-from gesture_lit.eval.table import collect_jobs, table_rows
+from gesture_lit.workflows.table import collect_jobs, table_rows
 
 TESTS = REPO_ROOT / "tests"
 

@@ -13,7 +13,7 @@ from conftest import REPO_ROOT, compose_config
 
 from gesture_lit.models.base import TrainingDiverged
 from gesture_lit.models.gan import GanModule
-from gesture_lit.training import train
+from gesture_lit.workflows.training import train
 
 TINY_RUN = [
     "model=unrolled_cgan",
@@ -108,7 +108,7 @@ def test_carried_checkpoints_keep_the_best_score_for_the_folder_that_continues(t
     carried copies name the new one, so a continued run does not forget the best of the killed part."""
     from lightning.pytorch.callbacks import ModelCheckpoint
 
-    from gesture_lit.checkpoint import carry_checkpoints
+    from gesture_lit.workflows.checkpoint import carry_checkpoints
 
     old, new = tmp_path / "old" / "checkpoints", tmp_path / "new" / "checkpoints"
     old.mkdir(parents=True)
@@ -195,8 +195,8 @@ def test_rollback_continues_from_the_last_good_checkpoint_with_lower_learning_ra
 
 
 def test_a_store_entry_that_does_not_load_is_set_aside_and_trained_again(tmp_path, shared_cache, caplog):
-    from gesture_lit import store as trained_models
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+    from gesture_lit.workflows import store as trained_models
 
     cfg = compose_config(["experiment=tiny"], tmp_path / "run", shared_cache)
     store = tmp_path / "run" / "log" / "trained" / trained_models.training_signature(cfg)
@@ -214,7 +214,7 @@ def test_a_store_entry_that_does_not_load_is_set_aside_and_trained_again(tmp_pat
         (output_dir / "checkpoints" / "last.ckpt").write_bytes(b"retrained")
         return "model", "trainer", {"evaluated_checkpoint": {"file": "last.ckpt"}, "trained_in": "here"}
 
-    with caplog.at_level("WARNING", logger="gesture_lit.store"):
+    with caplog.at_level("WARNING", logger="gesture_lit.workflows.store"):
         _, _, facts = trained_models.fit_or_reuse(cfg, output_dir, fake_fit)
     assert trained and facts["checkpoint_source"] == "trained"
     assert (store / "model.ckpt").read_bytes() == b"retrained"
@@ -225,9 +225,9 @@ def test_a_store_entry_that_does_not_load_is_set_aside_and_trained_again(tmp_pat
 
 
 def test_resuming_from_a_truncated_checkpoint_names_the_file_in_one_line(tmp_path, shared_cache):
-    from gesture_lit.checkpoint import CheckpointError
     from gesture_lit.pretrained import SHIPPED_CHECKPOINT
-    from gesture_lit.training import resume_checkpoint
+    from gesture_lit.workflows.checkpoint import CheckpointError
+    from gesture_lit.workflows.training import resume_checkpoint
 
     killed = tmp_path / "killed"
     (killed / "checkpoints").mkdir(parents=True)
@@ -268,7 +268,7 @@ def short_run(tmp_path_factory, shared_cache):
 def test_resume_refuses_changed_training_settings_naming_the_keys(
     short_run, tmp_path, shared_cache, override, named
 ):
-    from gesture_lit.training import ResumeError, resume_checkpoint
+    from gesture_lit.workflows.training import ResumeError, resume_checkpoint
 
     cfg = compose_config([*SHORT_RUN, override, f"resume={short_run}"], tmp_path, shared_cache)
     with pytest.raises(ResumeError) as error:
@@ -282,7 +282,7 @@ def test_resume_refuses_changed_training_settings_naming_the_keys(
 def test_resume_allows_more_iterations_only(short_run, tmp_path, shared_cache):
     """trainer.max_steps below the checkpoint's trained nothing without a word; more continue it. Evaluation
     settings may change too."""
-    from gesture_lit.training import ResumeError, resume_checkpoint
+    from gesture_lit.workflows.training import ResumeError, resume_checkpoint
 
     last = str(short_run / "checkpoints" / "last.ckpt")
     for overrides in ([], ["trainer.max_steps=6"], ["eval.checkpoint=best", "noise=variating"]):
@@ -295,7 +295,7 @@ def test_resume_allows_more_iterations_only(short_run, tmp_path, shared_cache):
 
 def test_resume_removes_the_temporaries_a_kill_left_beside_the_checkpoint(short_run, tmp_path, shared_cache):
     """Issue 34, 4: a kill -9 while a checkpoint was written left a hidden .last.ckpt.*.tmp for good."""
-    from gesture_lit.training import resume_checkpoint
+    from gesture_lit.workflows.training import resume_checkpoint
 
     process = subprocess.Popen([sys.executable, "-c", ""])
     process.wait()
@@ -316,7 +316,7 @@ def test_a_refused_resume_is_one_line_exit_2_and_marks_the_run_failed(short_run,
     result = run_train_script([*arguments, f"paths.cache_dir={shared_cache}", f"paths.log_dir={tmp_path}"])
     output = result.stdout + result.stderr
     assert result.returncode == 2 and "Traceback" not in output, output[-3000:]
-    (line,) = [line for line in output.splitlines() if "[ERROR]" in line]
+    (line,) = [line for line in output.splitlines() if line.startswith("train: ")]  # the runner's one line
     assert "ResumeError: resume: " in line and "model.lr_generator 0.001 -> 0.05" in line
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["status"] == "failed" and "model.lr_generator" in metrics["error"]

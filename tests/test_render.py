@@ -1,4 +1,4 @@
-"""Tests for gesture_lit.render: stick-figure videos with sound, stills, the command line."""
+"""Tests for gesture_lit.workflows.render: stick-figure videos with sound, stills, the command line."""
 
 import re
 import subprocess
@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from gesture_lit import render
+from gesture_lit.commands.render import main
 from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 from gesture_lit.data.synthetic import sample_motion
-from gesture_lit.render import default_bones, main, render_still, render_video
+from gesture_lit.workflows import render
+from gesture_lit.workflows.render import default_bones, render_still, render_video
 
 SIZE = (320, 160)
 
@@ -242,7 +243,10 @@ def test_help_exits_0_and_lists_every_setting():
     import sys
 
     result = subprocess.run(
-        [sys.executable, "-m", "gesture_lit.render", "--help"], capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "gesture_lit.commands.render", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert result.returncode == 0, result.stderr
     listed = {line.split(":")[0] for line in result.stdout.splitlines() if re.match(r"\w+:", line)}

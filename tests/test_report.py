@@ -1,4 +1,4 @@
-"""python -m gesture_lit.report: a run's self-contained HTML page, opened in a real headless browser."""
+"""python -m gesture_lit.commands.report: a run's self-contained HTML page, opened in a real headless browser."""
 
 import re
 import shutil
@@ -7,7 +7,7 @@ import subprocess
 import pytest
 from conftest import compose_config
 
-from gesture_lit import report
+from gesture_lit.commands import report as report_command
 
 BROWSERS = ("chromium", "chromium-browser", "google-chrome", "chrome")
 
@@ -34,22 +34,22 @@ def headless(executable: str, page, *options: str) -> str:
 
 
 def test_a_folder_that_is_no_run_is_one_line(tmp_path, capsys):
-    assert report.main([f"run={tmp_path / 'absent'}"]) == 2
-    assert report.main([f"run={tmp_path}"]) == 2
+    assert report_command.main([f"run={tmp_path / 'absent'}"]) == 2
+    assert report_command.main([f"run={tmp_path}"]) == 2
     lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("report:")]
     assert lines == [
         f"report: {tmp_path / 'absent'}: no such run folder",
         f"report: {tmp_path}: not a run folder (no metrics.json)",
     ]
     assert not list(tmp_path.iterdir())
-    assert report.main(["--help"]) == 0
+    assert report_command.main(["--help"]) == 0
     assert "run: ???" in capsys.readouterr().out
 
 
 @pytest.mark.slow
 def test_the_report_of_a_tiny_run_opens_in_a_headless_browser(tmp_path, shared_cache):
     pytest.importorskip("imageio_ffmpeg", reason="the videos need imageio-ffmpeg (the video extra)")
-    from gesture_lit.training import train
+    from gesture_lit.workflows.training import train
 
     run = tmp_path / "run"
     settings = "report={utterances:2,samples:1,seed:0,max_seconds:8,size:480x240}"  # the quick preset's
@@ -57,7 +57,10 @@ def test_the_report_of_a_tiny_run_opens_in_a_headless_browser(tmp_path, shared_c
     page = run / "report.html"  # written at the end of the run
     text = page.read_text()
     # the command writes the same page for any run folder
-    assert report.main([f"run={run}", "utterances=1", "samples=2", f"out={tmp_path / 'again.html'}"]) == 0
+    assert (
+        report_command.main([f"run={run}", "utterances=1", "samples=2", f"out={tmp_path / 'again.html'}"])
+        == 0
+    )
     again = (tmp_path / "again.html").read_text()
     assert len(re.findall(r"<video ", again)) == 3 and "generated, noise seed 1" in again
     assert "True sampler" in text and "Mismatched real motion" in text and "this run: Unrolled-CGAN*" in text

@@ -11,7 +11,7 @@ import pytest
 from conftest import REPO_ROOT
 from test_generate import tone_wav
 
-from gesture_lit.interrupt import TERMINATED_STATUS, Terminated, sigterm_as_interrupt
+from gesture_lit.infra.interrupt import TERMINATED_STATUS, Terminated, sigterm_as_interrupt
 from gesture_lit.pretrained import SHIPPED_CHECKPOINT
 
 # Run in a child process: `patch` replaces a step of the command with one that sends the process SIGTERM
@@ -23,7 +23,7 @@ sys.exit({command})
 """
 
 TERMINATE_AFTER_THE_FIRST_BVH = """
-import gesture_lit.export as export
+import gesture_lit.workflows.export as export
 real = export.export_bvh
 def export_then_terminated(*args, **kwargs):
     result = real(*args, **kwargs)
@@ -33,7 +33,7 @@ export.export_bvh = export_then_terminated
 """
 
 TERMINATE_WHILE_RENDERING = """
-import gesture_lit.render as render
+import gesture_lit.workflows.render as render
 real = render.StickFigure.draw
 def draw_then_terminated(self, frame):
     if frame == 5:
@@ -73,7 +73,9 @@ def test_the_handler_raises_a_keyboard_interrupt_and_is_restored():
 def test_generate_killed_with_sigterm_leaves_no_outputs(tmp_path, patch, video):
     wav, out = tone_wav(tmp_path / "speech.wav"), tmp_path / "out"
     arguments = [f"ckpt={SHIPPED_CHECKPOINT}", f"audio={wav}", f"out={out}", "samples=2", f"video={video}"]
-    result = run_child(patch, "__import__('gesture_lit.generate').generate.main(sys.argv[1:])", arguments)
+    result = run_child(
+        patch, "__import__('gesture_lit.commands.generate').commands.generate.main(sys.argv[1:])", arguments
+    )
     assert result.returncode == TERMINATED_STATUS, result.stderr[-2000:]
     assert "SIGTERM" in result.stderr and "Traceback" not in result.stderr
     assert sorted(out.iterdir()) == []  # no sample .npy / .bvh, no temporary .mp4
@@ -85,7 +87,7 @@ def test_render_killed_with_sigterm_leaves_no_video(tmp_path):
     np.save(motion, (np.sin(t + np.arange(33)) * 10 + np.arange(33)).astype(np.float32))
     result = run_child(
         TERMINATE_WHILE_RENDERING,
-        "__import__('gesture_lit.render').render.main(sys.argv[1:])",
+        "__import__('gesture_lit.commands.render').commands.render.main(sys.argv[1:])",
         [motion, f"out={tmp_path / 'clip.mp4'}"],
     )
     assert result.returncode == TERMINATED_STATUS, result.stderr[-2000:]

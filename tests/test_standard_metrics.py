@@ -290,7 +290,7 @@ def test_raw_normaliser_floors_constant_dimensions():
 
 
 def run_score(arguments, capsys) -> tuple[int, str]:
-    from gesture_lit.eval.score import main
+    from gesture_lit.commands.score import main
 
     status = main(arguments)
     return status, capsys.readouterr().err
@@ -300,7 +300,7 @@ def run_score(arguments, capsys) -> tuple[int, str]:
 def test_motions(tiny_corpus, tmp_path):
     """The tiny corpus's real test motions written as generated .npy files named by the speech stems."""
     from gesture_lit.data.prepare import FeatureSettings
-    from gesture_lit.eval.score import list_real, read_motion
+    from gesture_lit.workflows.score import list_real, read_motion
 
     settings = FeatureSettings(fps=FPS, joints=tuple(UPPER_BODY_JOINTS))
     folder = tmp_path / "generated"
@@ -379,7 +379,7 @@ def test_the_scorer_reads_another_skeleton_by_its_map(tiny_corpus, tmp_path, cap
     from long_takes import with_node_names
     from omegaconf import OmegaConf
 
-    from gesture_lit.eval.score import list_real
+    from gesture_lit.workflows.score import list_real
 
     rigify = OmegaConf.to_container(OmegaConf.load("conf/skeletons.yaml"))["rigify"]
     paired = tmp_path / "paired"
@@ -446,7 +446,7 @@ def test_a_npy_header_is_checked_before_anything_is_allocated(tmp_path):
     """Issue 34, 13: a 5 KB .npy whose header claims shape (10000000000, 33) asked for 1.2 TiB; and rough
     edges: a complex array lost its imaginary part, a bool one was "a different joint set"."""
     from gesture_lit.data.prepare import FeatureSettings
-    from gesture_lit.eval.score import ScoreError, read_motion
+    from gesture_lit.workflows.score import ScoreError, read_motion
 
     settings = FeatureSettings(fps=FPS, joints=tuple(UPPER_BODY_JOINTS))
     huge = tmp_path / "huge.npy"
@@ -471,7 +471,7 @@ def test_a_npy_header_is_checked_before_anything_is_allocated(tmp_path):
 
 def test_a_bvh_whose_frame_time_gives_days_of_motion_is_refused_before_resampling(tmp_path, monkeypatch):
     """Issue 34, 13: Frame Time 1e6 made the scorer allocate 7.45 GiB (resampled to 20 fps) before failing."""
-    import gesture_lit.eval.score as score
+    import gesture_lit.workflows.score as score
     from gesture_lit.data.prepare import FeatureSettings
 
     def no_resampling(*args, **kwargs):

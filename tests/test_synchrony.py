@@ -186,7 +186,7 @@ def real_pieces(path, map_name: str) -> tuple[list[np.ndarray], list[str]]:
     from omegaconf import OmegaConf
 
     from gesture_lit.data.prepare import FeatureSettings
-    from gesture_lit.eval.score import read_motion
+    from gesture_lit.workflows.score import read_motion
 
     maps = OmegaConf.to_container(OmegaConf.load("conf/skeletons.yaml"))
     joints = tuple(maps[map_name][j] for j in UPPER_BODY_JOINTS)
@@ -195,7 +195,7 @@ def real_pieces(path, map_name: str) -> tuple[list[np.ndarray], list[str]]:
 
 
 def score_folder(generated, real, tmp_path, capsys, joints) -> tuple[dict, str]:
-    from gesture_lit.eval.score import main
+    from gesture_lit.commands.score import main
 
     out = tmp_path / f"{generated.name}.json"
     status = main(
@@ -257,7 +257,7 @@ def test_the_scorer_reads_bvh_motion_and_real_speech(real_data_dir, tmp_path, ca
 
     from gesture_lit.data.bvh import Bvh, load_bvh, save_bvh
     from gesture_lit.data.prepare import FeatureSettings
-    from gesture_lit.eval.score import read_motion
+    from gesture_lit.workflows.score import read_motion
 
     source = load_bvh(real_data_dir / "cmu_mocap" / "13_29.bvh")
     joints = tuple(UPPER_BODY_JOINTS)  # the CMU map's names are the paper's
@@ -293,7 +293,7 @@ def test_the_scorer_reads_bvh_motion_and_real_speech(real_data_dir, tmp_path, ca
 
 
 def test_without_a_wav_bc_and_timing_are_left_out_and_said(real_data_dir, tmp_path, capsys):
-    from gesture_lit.eval.score import main
+    from gesture_lit.commands.score import main
 
     pieces, joints = real_pieces(real_data_dir / "cmu_mocap" / "13_29.bvh", "cmu")
     for folder in ("real", "generated"):
@@ -316,7 +316,7 @@ def test_without_a_wav_bc_and_timing_are_left_out_and_said(real_data_dir, tmp_pa
 def test_table_1_has_the_timing_column_and_pairs_it(tmp_path):
     from test_table import metrics_for, write_job
 
-    from gesture_lit.eval import table
+    from gesture_lit.workflows import table
 
     for seed in range(5):
         for job, (row, override, timing) in enumerate(

@@ -1,4 +1,4 @@
-"""Table 1 aggregation (gesture_lit.eval.table) and sweeps/table1.py, on fake job folders."""
+"""Table 1 aggregation (gesture_lit.workflows.table) and sweeps/table1.py, on fake job folders."""
 
 import csv
 import importlib.util
@@ -9,8 +9,9 @@ import sys
 import pytest
 from conftest import REPO_ROOT, run_table1_script
 
-from gesture_lit.eval import table
-from gesture_lit.eval.table import (
+from gesture_lit.commands import table as table_command
+from gesture_lit.workflows import table
+from gesture_lit.workflows.table import (
     PAPER_TABLE1,
     REFERENCE_ROWS,
     ROW_ORDER,
@@ -183,7 +184,7 @@ def test_a_run_names_its_row_from_its_config(tmp_path, overrides, row):
     metrics.json); the table reads it back from run.json where metrics.json lacks it."""
     from conftest import compose_config
 
-    from gesture_lit.training import table_row
+    from gesture_lit.workflows.training import table_row
 
     assert table_row(compose_config(overrides, tmp_path, tmp_path / "cache")) == row
     write_job(tmp_path / "sweep", 0, overrides, metrics_for(None, -42.0), run={"row": row, "seed": 2})
@@ -245,28 +246,28 @@ def test_markdown_and_csv_hold_every_row(full_sweep, tmp_path):
 def test_main_writes_into_the_first_sweep_dir_and_exits_0_with_missing_jobs(full_sweep, capsys):
     models, proposed = full_sweep
     write_job(models, 4, ["model=unrolled_cgan", "seed=1"], run=UNROLLED_SEED_1)
-    assert table.main([f"sweeps=[{models},{proposed}]"]) == 0
+    assert table_command.main([f"sweeps=[{models},{proposed}]"]) == 0
     assert (models / "table1.md").is_file() and (models / "table1.csv").is_file()
     captured = capsys.readouterr()
     assert all(f"| {name} |" in captured.out for name in PAPER_ROWS)
     assert str(models / "table1.md") in captured.out.splitlines()  # the files written, one a line
     assert "10 jobs read" in captured.err
     # the folder above both sweeps reads whole, the table goes where out= says
-    assert table.main([f"sweeps={models.parent}", f"out={models.parent / 'table'}"]) == 0
+    assert table_command.main([f"sweeps={models.parent}", f"out={models.parent / 'table'}"]) == 0
     assert "10 jobs read" in capsys.readouterr().err
     assert (models.parent / "table" / "table1.md").read_text() == (models / "table1.md").read_text()
 
 
 def test_main_exits_2_when_no_job_is_found(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
-    assert table.main([f"sweeps={tmp_path / 'empty'}"]) == 2
+    assert table_command.main([f"sweeps={tmp_path / 'empty'}"]) == 2
     assert "no job folder" in capsys.readouterr().err
-    assert table.main([f"sweeps={tmp_path / 'absent'}"]) == 2
+    assert table_command.main([f"sweeps={tmp_path / 'absent'}"]) == 2
     error = capsys.readouterr().err
     assert "absent" in error and len(error.strip().splitlines()) == 1
-    assert table.main([]) == 2
+    assert table_command.main([]) == 2
     assert "sweeps=<folder>" in capsys.readouterr().err
-    assert table.main(["--help"]) == 0  # a Hydra app: --help lists the settings
+    assert table_command.main(["--help"]) == 0  # a Hydra app: --help lists the settings
     assert "sweeps: ???" in capsys.readouterr().out
     assert not list(tmp_path.rglob("table1.*"))
 
@@ -275,10 +276,9 @@ def test_main_exits_2_when_no_job_is_found(tmp_path, capsys):
 
 
 def load_sweep_script():
-    spec = importlib.util.spec_from_file_location("table1_script", REPO_ROOT / "sweeps" / "table1.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """The command `python sweeps/table1.py` runs (the script imports it from the package)."""
+    assert "gesture_lit.commands.table1" in (REPO_ROOT / "sweeps" / "table1.py").read_text()
+    return importlib.import_module("gesture_lit.commands.table1")
 
 
 def test_sweep_script_dry_run_prints_both_sweeps_with_the_overrides(tmp_path):

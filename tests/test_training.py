@@ -8,7 +8,7 @@ import torch
 from conftest import compose_config, run_train_script
 from omegaconf import OmegaConf
 
-from gesture_lit.training import train
+from gesture_lit.workflows.training import train
 
 
 @pytest.mark.parametrize("model", ["cgan", "unrolled_cgan", "proposed", "baseline", "diffusion"])
@@ -198,7 +198,7 @@ def test_lightning_prints_no_advertising(tmp_path, capfd, caplog):
     import lightning as L
     from lightning.pytorch.loggers import TensorBoardLogger
 
-    from gesture_lit.training import NoAdvertising, quiet_lightning_tips
+    from gesture_lit.workflows.training import NoAdvertising, quiet_lightning_tips
 
     def tips(**trainer_options) -> str:
         with caplog.at_level(logging.INFO):
@@ -239,7 +239,7 @@ def test_a_failing_multirun_job_is_recorded_and_the_sweep_goes_on(tmp_path, shar
 def test_frame_strips_draw_any_skeleton_and_never_cost_the_results(tmp_path, caplog):
     from types import SimpleNamespace
 
-    from gesture_lit.training import log_clip
+    from gesture_lit.workflows.training import log_clip
 
     joints = ["spine", "spine.001", "upper_arm.L", "forearm.L"]  # no name the fixed chains know
     datamodule = SimpleNamespace(settings=SimpleNamespace(fps=20.0, joints=joints), parents=[-1, 0, 1, 2])
@@ -255,10 +255,10 @@ def test_frame_strips_draw_any_skeleton_and_never_cost_the_results(tmp_path, cap
 def test_eval_checkpoint_best_evaluates_the_best_dev_checkpoint(tmp_path, shared_cache):
     from conftest import compose_config
 
-    from gesture_lit.checkpoint import load_model
     from gesture_lit.eval.evaluate import evaluate_model, reference_bandwidth
     from gesture_lit.eval.kde import kde_log_density
-    from gesture_lit.training import build_datamodule, train
+    from gesture_lit.workflows.checkpoint import load_model
+    from gesture_lit.workflows.training import build_datamodule, train
 
     cfg = compose_config(
         ["experiment=tiny", "eval.checkpoint=best", "trainer.max_steps=6", "reuse_trained=false"],
@@ -283,7 +283,7 @@ def test_eval_checkpoint_best_evaluates_the_best_dev_checkpoint(tmp_path, shared
     ]
     assert fixed["per_seed"] == pytest.approx(by_hand) and fixed["mean"] == pytest.approx(np.mean(by_hand))
     with pytest.raises(ValueError, match="eval.checkpoint"):
-        from gesture_lit.training import select_checkpoint
+        from gesture_lit.workflows.training import select_checkpoint
 
         select_checkpoint(best, tmp_path, "first")
 
@@ -310,7 +310,7 @@ def test_reference_scores_are_kept_per_data_and_settings_and_read_back(tmp_path,
     from conftest import compose_config
 
     import gesture_lit.eval.evaluate as evaluate
-    from gesture_lit.training import build_datamodule
+    from gesture_lit.workflows.training import build_datamodule
 
     datamodule = build_datamodule(
         compose_config(["experiment=tiny", "data.progress=false"], tmp_path, shared_cache)
@@ -351,7 +351,7 @@ def test_tensorboard_counts_iterations_and_the_bar_shows_the_run(model, tmp_path
     """Every scalar at its iteration of Algorithm 1 (a validation after iteration i at i), once: no Lightning
     `epoch` scalar, no `_step` / `_epoch` copies; the progress bar counts the run's iterations, not an epoch's,
     and shows the latest dev KDE."""
-    from gesture_lit.eval.curves import read_scalars
+    from gesture_lit.workflows.curves import read_scalars
 
     overrides = [
         f"model={model}",
@@ -389,7 +389,7 @@ def test_a_references_cache_entry_that_is_not_scores_is_reported_and_scored_agai
     from conftest import compose_config
 
     import gesture_lit.eval.evaluate as evaluate
-    from gesture_lit.training import build_datamodule
+    from gesture_lit.workflows.training import build_datamodule
 
     datamodule = build_datamodule(
         compose_config(["experiment=tiny", "data.progress=false"], tmp_path, shared_cache)
@@ -431,7 +431,7 @@ def test_the_data_reaches_the_model_one_way_and_nothing_writes_back_into_the_con
     into it after the model is built), and the joints it chose go into a copy of the config, not into `cfg`."""
     from conftest import compose_config
 
-    from gesture_lit.training import build_datamodule, build_model, with_chosen_joints
+    from gesture_lit.workflows.training import build_datamodule, build_model, with_chosen_joints
 
     cfg = compose_config(["experiment=tiny", "data.progress=false"], tmp_path, shared_cache)
     composed = OmegaConf.to_container(cfg)

@@ -1,5 +1,5 @@
 # Checkpoints are written at the end of each epoch, which is one dev evaluation (trainer.val_check_interval
-# iterations) long; the trainer's checkpoint plugin (gesture_lit.checkpoint.AtomicCheckpointIO, conf/trainer)
+# iterations) long; the trainer's checkpoint plugin (gesture_lit.workflows.checkpoint.AtomicCheckpointIO, conf/trainer)
 # writes each to a temporary file in this folder and renames it, so a kill or a full disk never leaves a
 # truncated one. The best checkpoint comes first: each callback saves the states of all of them, so last.ckpt
 # then records this epoch's best score, and a run continued from it compares against the best so far (in the

@@ -3,7 +3,7 @@
 # 100. docs/results/learning_curves.png comes from three such runs (docs/results.md, "Learning curves"):
 #   python train.py -m experiment=long model=baseline,cgan,unrolled_cgan hydra/launcher=joblib \
 #       hydra.launcher.n_jobs=2
-#   python -m gesture_lit.eval.curves 'runs=[<the three run folders>]' out=docs/results/learning_curves.png
+#   python -m gesture_lit.commands.curves 'runs=[<the three run folders>]' out=docs/results/learning_curves.png
 defaults:
   - quick
 trainer:

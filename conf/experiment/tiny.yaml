@@ -26,5 +26,5 @@ eval:
       steps: 20
       feature_dim: 8
       channels: [8, 16, 16]
-# no report.html (its videos would double a tiny run's time; python -m gesture_lit.report writes one)
+# no report.html (its videos would double a tiny run's time; python -m gesture_lit.commands.report writes one)
 report: null

@@ -1,5 +1,5 @@
 # Hydra's settings for the commands that write files at paths the user chooses: generate.py
-# (conf/generate.yaml) and python -m gesture_lit.render (conf/render.yaml). A single run writes only its
+# (conf/generate.yaml) and python -m gesture_lit.commands.render (conf/render.yaml). A single run writes only its
 # outputs: no run folder, no .hydra/, no log file. A multirun (-m) gives each job a folder of its own under
 # ${paths.log_dir}/<task_name>/multiruns/, where its outputs go unless out= names a place, so jobs never
 # write to the same file; the sweep folder keeps multirun.yaml (the sweep's config).
@@ -7,7 +7,7 @@ run:
   dir: .
 sweep:
   dir: ${paths.log_dir}/${task_name}/multiruns/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
-  # job number, then what the job changed (safe_dirname, gesture_lit/naming.py: one bounded folder name)
+  # job number, then what the job changed (safe_dirname, gesture_lit/infra/naming.py: one bounded folder name)
   subdir: ${hydra.job.num}_${safe_dirname:${hydra.job.override_dirname}}
 output_subdir: null
 job:
@@ -43,4 +43,4 @@ job_logging:
 # A run or sweep folder below a regular file (paths.log_dir=<a file>): one line, exit status 2 (naming.py).
 callbacks:
   output_folder:
-    _target_: gesture_lit.naming.OutputFolderCheck
+    _target_: gesture_lit.infra.naming.OutputFolderCheck

@@ -1,6 +1,6 @@
 # The field's standard gesture metrics beside the paper's KDE (gesture_lit/eval/standard.py GestureMetrics):
 # FGD (feature space and raw windows), beat consistency, L1 diversity, CCA, and the timing score. Used by
-# train.py (as eval.gesture_metrics) and by python -m gesture_lit.eval.score (as metrics).
+# train.py (as eval.gesture_metrics) and by python -m gesture_lit.commands.score (as metrics).
 _target_: gesture_lit.eval.standard.GestureMetrics
 enabled: true               # false: none of these metrics (no extractor is trained)
 # Trained FGD extractors, keyed by the training windows' content hash and the fgd settings below.

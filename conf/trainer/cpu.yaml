@@ -15,4 +15,4 @@ enable_model_summary: false
 deterministic: false
 # Every checkpoint is written to a temporary file in its own folder, fsynced, then renamed (never truncated).
 plugins:
-  - _target_: gesture_lit.checkpoint.AtomicCheckpointIO
+  - _target_: gesture_lit.workflows.checkpoint.AtomicCheckpointIO

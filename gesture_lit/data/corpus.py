@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gesture_lit.atomic import file_lock
 from gesture_lit.data.bvh import read_frame_rate
 from gesture_lit.data.synthetic import generate_corpus
+from gesture_lit.infra.atomic import file_lock
 
 log = logging.getLogger(__name__)
 

@@ -21,11 +21,11 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from gesture_lit.atomic import atomic_open
 from gesture_lit.data.batches import ARRAY_KEYS
 from gesture_lit.data.bvh import load_bvh, resample
 from gesture_lit.data.corpus import Utterance
 from gesture_lit.data.features import align, load_sound, mfcc_from_sound, prosody_from_sound
+from gesture_lit.infra.atomic import atomic_open
 
 log = logging.getLogger(__name__)
 

@@ -21,9 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from gesture_lit.command import command_app, run_app
 from gesture_lit.data.segment import intensity_db
-from gesture_lit.data.skeleton import joint_roles
 
 PAUSE_DB = 25.0  # a frame is a pause when its intensity is this far (dB) below the take's 95th percentile
 WRISTS = ("LeftHand", "RightHand")
@@ -100,54 +98,3 @@ def corpus_realism(
 
 
 # ------------------------------------------------------------------------------------------------- command
-
-
-def realism_command(cfg) -> list:
-    """`python -m gesture_lit.data.realism`: the figures of one split of a corpus (conf/realism.yaml)."""
-    import json
-    from pathlib import Path
-
-    from hydra.utils import instantiate
-
-    if cfg.split not in ("train", "dev", "test"):
-        raise ValueError(f"split must be train, dev or test, got {cfg.split!r}")
-    datamodule = instantiate(cfg.data, progress=False)
-    datamodule.setup("fit")
-    items = datamodule.features[cfg.split]
-    names = joint_roles(datamodule.settings.joints)
-    missing = [w for w in WRISTS if w not in names]
-    if missing:
-        raise ValueError(f"the wrist speeds need the joints {missing}; this corpus's pose has {names}")
-    figures = corpus_realism(
-        [item["speech"] for item in items], [item["motion"] for item in items], datamodule.settings.fps, names
-    )
-    figures["n_utterances"] = len(items)
-    print(
-        f"{len(items)} {cfg.split} utterances; mean displacement (cm): "
-        + ", ".join(f"{j} {figures['displacement_cm'][j]:.2f}" for j in names)
-    )
-    smallest = figures["smallest_range"]
-    print(f"smallest coordinate range: {smallest['joint']} {smallest['axis']} {smallest['cm']:.3f} cm")
-    print(
-        f"wrist speed in speech {figures['wrist_speed_speech_cm_s']:.1f} cm/s, in pauses "
-        f"{figures['wrist_speed_pauses_cm_s']:.1f} cm/s (ratio {figures['wrist_speed_ratio']:.2f}; pauses "
-        f"{100 * figures['pause_fraction']:.0f} % of frames)"
-    )
-    if cfg.out is None:
-        return []
-    out = Path(str(cfg.out))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(figures, indent=1) + "\n")
-    return [out]
-
-
-def main(argv=None) -> int:
-
-    app = command_app("realism", realism_command, (ValueError, OSError), 2, "no figures written")
-    return run_app(app, argv)
-
-
-if __name__ == "__main__":
-    import sys
-
-    sys.exit(main())

@@ -25,7 +25,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from gesture_lit.atomic import write_json_atomic
 from gesture_lit.data.corpus_truth import accent_times, classify_phrase_modes, phrase_intervals
 from gesture_lit.data.skeleton import JOINT_GROUPS, bone_length_error, joint_roles
 from gesture_lit.data.synthetic import sample_motion
@@ -40,6 +39,7 @@ from gesture_lit.eval.motion import (
     speed_histogram_figure,
 )
 from gesture_lit.eval.timing import speech_timing
+from gesture_lit.infra.atomic import write_json_atomic
 
 log = logging.getLogger(__name__)
 

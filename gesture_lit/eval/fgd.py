@@ -40,8 +40,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from gesture_lit.atomic import atomic_open
 from gesture_lit.data.skeleton import UPPER_BODY_CHAINS, UPPER_BODY_JOINTS
+from gesture_lit.infra.atomic import atomic_open
 
 log = logging.getLogger(__name__)
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from gesture_lit.checks import check_integer
+from gesture_lit.infra.checks import check_integer
 
 DEFAULT_BANDWIDTHS = np.logspace(-1, 1, 20)
 DEFAULT_BANDWIDTHS.setflags(write=False)

@@ -3,7 +3,7 @@ column and header, and whether the paired differences compare it.
 
 A new measure is a function called by `gesture_lit.eval.evaluate.score_samples` (which scores every model and
 every reference row alike) that writes its value into the scored split, plus one `Measure` entry here: the
-table (`gesture_lit.eval.table`) then has its column, header and paired difference, and the cached reference
+table (`gesture_lit.workflows.table`) then has its column, header and paired difference, and the cached reference
 scores are computed again (the registry is part of their key, `gesture_lit.eval.evaluate.references_key`).
 """
 

@@ -5,7 +5,7 @@ diversity and CCA, and beside BC the timing score against its shift null, for on
 metrics) with plain arguments; `prepare` trains (or loads from its cache) the FGD extractor on a corpus's
 training motion once, then `score` scores any number of sets against the real motions of a split, and
 `score_real` the real motions themselves (Table 1's Ground Truth row). `gesture_lit.eval.evaluate` calls them
-for every model and reference row, `gesture_lit.eval.score` for any folder of motion, and dev-set validation
+for every model and reference row, `gesture_lit.workflows.score` for any folder of motion, and dev-set validation
 (`gesture_lit.models.base`) for TensorBoard.
 
 Keys of a score (all floats unless said; "higher"/"lower" is what is better):

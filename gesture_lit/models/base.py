@@ -18,11 +18,11 @@ declares `steps_per_iteration` and the training script converts an iteration bud
 
 Where a new model goes: one module with a subclass of `GestureModule` (its networks, losses, `training_step`,
 `generate`, `noise_for` if it takes noise, and its Table 1 row: `row`, or `table_row` where the arguments name
-it; `speech_dim` and `pose_dim` arrive from the data, `gesture_lit.training.build_model`), and one config
+it; `speech_dim` and `pose_dim` arrive from the data, `gesture_lit.workflows.training.build_model`), and one config
 `conf/model/<name>.yaml` naming the class (`_target_`) with its arguments. Defining the subclass registers it
-in `MODEL_CLASSES`, the allow-list of classes a checkpoint may name (`gesture_lit.checkpoint`); nothing else is
+in `MODEL_CLASSES`, the allow-list of classes a checkpoint may name (`gesture_lit.workflows.checkpoint`); nothing else is
 edited. The package's own models live in `gesture_lit/models/` and are imported (so registered) by
-`gesture_lit.checkpoint`; tests/toy_model.py is a model from outside the package, trained, evaluated and
+`gesture_lit.workflows.checkpoint`; tests/toy_model.py is a model from outside the package, trained, evaluated and
 tabled by tests/test_registry.py.
 
 Where a new metric goes: a measure of the test split into `gesture_lit.eval.evaluate.score_samples` (or the
@@ -87,7 +87,7 @@ class GestureModule(L.LightningModule):
     def batches_per_iteration_of(cls, hparams) -> int:
         """How many independent random training batches one iteration of the model built with `hparams` (its
         config's `model` section) draws: the data module's `batches_per_iteration`, set from this before the
-        model is built (`gesture_lit.training.build_datamodule`). 1 unless a model overrides it."""
+        model is built (`gesture_lit.workflows.training.build_datamodule`). 1 unless a model overrides it."""
         return 1
 
     def __init__(self, figure_every: int = 1, validation_seed: int = 1234):
@@ -120,7 +120,7 @@ class GestureModule(L.LightningModule):
     def validation_noise_for(self, batch: dict, generator: torch.Generator) -> torch.Tensor | None:
         """Noise for dev validation. It must depend only on what is trained (not on how the model is evaluated
         afterwards): the best checkpoint is chosen by validation, and runs that differ only in evaluation
-        settings share one trained model (`gesture_lit.store`). Default: `noise_for`."""
+        settings share one trained model (`gesture_lit.workflows.store`). Default: `noise_for`."""
         return self.noise_for(batch, generator)
 
     # -- validation ---------------------------------------------------------------------------------------

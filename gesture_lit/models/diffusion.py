@@ -25,7 +25,7 @@ Classifier-free guidance (Ho & Salimans, 2022): with `condition_dropout` > 0 tra
 flag channel says so) from that fraction of sequences; `guidance_scale` w > 1 then samples with
 x0 = x0_uncond + w (x0_cond - x0_uncond). w = 1 is plain conditional sampling. `guidance_scale` and
 `sampling_steps` only change how a trained model samples: a run that changes only them reuses the trained model
-(`gesture_lit.store`), and dev validation samples with fixed settings (`validation_generate`).
+(`gesture_lit.workflows.store`), and dev validation samples with fixed settings (`validation_generate`).
 
 Budget: one iteration is `denoising_steps_per_iteration` optimizer steps, each on a fresh random batch (the
 data module concatenates them, `batches_per_iteration_of`), so `trainer.max_steps` counts iterations as for
@@ -42,7 +42,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from gesture_lit.data.batches import length_mask, masked_mean, split_batch
-from gesture_lit.eval.table import DIFFUSION_ROW
+from gesture_lit.eval.rows import DIFFUSION_ROW
 from gesture_lit.models.base import GestureModule, update_moving_average
 from gesture_lit.models.networks import SkeletonPose, check_frames, check_lengths
 
@@ -245,7 +245,7 @@ class DiffusionModule(GestureModule):
     def validation_generate(self, batch: dict, noise: torch.Tensor | None) -> torch.Tensor:
         """Dev validation samples unguided in `VALIDATION_SAMPLING_STEPS` steps, whatever `guidance_scale` and
         `sampling_steps` say: those are evaluation settings (a run that changes only them reuses the trained
-        model, `gesture_lit.store`), so the best checkpoint, chosen by validation, must not depend on them."""
+        model, `gesture_lit.workflows.store`), so the best checkpoint, chosen by validation, must not depend on them."""
         steps = min(VALIDATION_SAMPLING_STEPS, self.hparams.diffusion_steps)
         return self.generate(batch, noise, guidance_scale=1.0, sampling_steps=steps)
 

@@ -55,10 +55,10 @@ import torch
 import torch.nn.functional as F
 
 from gesture_lit.data.batches import length_mask, masked_mean, split_batch
-from gesture_lit.eval.table import row_name
+from gesture_lit.eval.rows import row_name
 from gesture_lit.models.base import GestureModule, update_moving_average
 from gesture_lit.models.networks import Discriminator, Generator
-from gesture_lit.noise import make_noise
+from gesture_lit.models.noise import make_noise
 
 UNROLL_STYLES = ("paper", "official", "same_batch", "kept")
 # styles whose unrolled steps draw fresh batches (the others reuse the first batch and its fakes)

@@ -19,7 +19,7 @@ timeout_min: 360
 # cluster's default.
 cpus_per_task: ${oc.select:torch_threads,1}
 # sbatch --gpus-per-node: GPUs for each job. It follows the trainer: trainer=gpu asks for trainer.devices GPUs
-# (1), the CPU trainers for none (null: no --gpus-per-node line). gesture_lit/launchers.py slurm_gpus.
+# (1), the CPU trainers for none (null: no --gpus-per-node line). gesture_lit/infra/launchers.py slurm_gpus.
 gpus_per_node: ${slurm_gpus:${oc.select:trainer.accelerator,cpu},${oc.select:trainer.devices,1}}
 # sbatch --mem, in GB per job: the paper preset keeps about 4.6 GiB resident on whole sequences (train.py's
 # keep_freed_memory), the quick preset less.

@@ -1,6 +1,6 @@
 """What `train.py` does with a composed config: build, seed, fit, evaluate, write `metrics.json`.
 
-A run whose training an earlier run already did reuses that run's model (`gesture_lit.store`).
+A run whose training an earlier run already did reuses that run's model (`gesture_lit.workflows.store`).
 
 Objects are built from the config with `hydra.utils.instantiate` here, at the edge; library code below
 takes plain arguments. Iteration budgets in the config (`trainer.max_steps`) are Algorithm-1 iterations and
@@ -22,9 +22,6 @@ import torch
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from gesture_lit.atomic import atomic_open, remove_stale_temporaries, write_json_atomic
-from gesture_lit.checkpoint import carry_checkpoints, read_checkpoint
-from gesture_lit.checks import check_integer
 from gesture_lit.data.skeleton import links
 from gesture_lit.eval.evaluate import (
     cached_reference_scores,
@@ -34,13 +31,16 @@ from gesture_lit.eval.evaluate import (
     reference_bandwidth,
     speed_histogram_figures,
 )
-from gesture_lit.eval.table import RUN_FILE
-from gesture_lit.memory import keep_freed_memory
+from gesture_lit.infra.atomic import atomic_open, remove_stale_temporaries, write_json_atomic
+from gesture_lit.infra.checks import check_integer
+from gesture_lit.infra.memory import keep_freed_memory
+from gesture_lit.infra.progress import IterationProgressBar
 from gesture_lit.models.base import TrainingDiverged
-from gesture_lit.progress import IterationProgressBar
-from gesture_lit.render import frame_strip
-from gesture_lit.report import write_report
-from gesture_lit.store import fit_or_reuse, signature_settings
+from gesture_lit.workflows.checkpoint import carry_checkpoints, read_checkpoint
+from gesture_lit.workflows.render import frame_strip
+from gesture_lit.workflows.report import write_report
+from gesture_lit.workflows.store import fit_or_reuse, signature_settings
+from gesture_lit.workflows.table import RUN_FILE
 
 log = logging.getLogger(__name__)
 
@@ -517,7 +517,7 @@ def train(cfg: DictConfig) -> dict:
 
 
 def write_run_report(cfg: DictConfig, output_dir: Path, loggers: list) -> None:
-    """The run's report.html (`gesture_lit.report`, with the settings of `report`; null: none). One that
+    """The run's report.html (`gesture_lit.workflows.report`, with the settings of `report`; null: none). One that
     cannot be written is logged and never costs the run its metrics."""
     settings = cfg.get("report")
     if not settings:

@@ -17,7 +17,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-# The temporaries of `atomic_open` and of the video writer (`gesture_lit.render`): the target's name, the
+# The temporaries of `atomic_open` and of the video writer (`gesture_lit.workflows.render`): the target's name, the
 # writer's process id, a random part, then .tmp and, for a video, the target's suffix.
 TEMPORARY_NAME = re.compile(r"\.(?P<name>.+)\.(?P<pid>\d+)\.\w+\.tmp(\.\w+)?")
 

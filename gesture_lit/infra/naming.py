@@ -15,7 +15,7 @@ from pathlib import Path
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from gesture_lit.launchers import slurm_gpus
+from gesture_lit.infra.launchers import slurm_gpus
 
 # Characters (after the time prefix, e.g. 16 for "12-00-00-000000_") a run folder's override part may
 # have: well under the 255-byte name limit of common filesystems, leaving room for the full path.
@@ -43,7 +43,7 @@ def safe_dirname(text: object, max_characters: int = MAX_NAME_CHARACTERS) -> str
 
 
 def register_resolvers() -> None:
-    """Make `${safe_dirname:...}` and the cluster launcher's `${slurm_gpus:...}` (`gesture_lit.launchers`)
+    """Make `${safe_dirname:...}` and the cluster launcher's `${slurm_gpus:...}` (`gesture_lit.infra.launchers`)
     available to configs (idempotent; train.py calls it before Hydra starts)."""
 
     OmegaConf.register_new_resolver("safe_dirname", safe_dirname, replace=True)

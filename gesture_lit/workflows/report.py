@@ -1,6 +1,6 @@
 """A run's report: one self-contained HTML page to open in a browser.
 
-    python -m gesture_lit.report run=<run folder> [out=<file.html>] [utterances=2] [samples=1]
+    python -m gesture_lit.commands.report run=<run folder> [out=<file.html>] [utterances=2] [samples=1]
 
 (a Hydra app on conf/report.yaml; `--help` lists the settings). The page holds, all inside the one file
 (figures as PNG, videos as H.264/AAC MP4, as data: URIs):
@@ -8,13 +8,13 @@
 - the run's test metrics beside the references every run scores (the Ground Truth, the embedded corpus's true
   sampler, real motion of other utterances), from its metrics.json;
 - the learning curve (dev KDE and bone-length error against iteration, from its TensorBoard logs:
-  `gesture_lit.eval.curves`);
+  `gesture_lit.workflows.curves`);
 - the frame strip the run drew (`figures/generated_vs_real.png`);
 - the first test utterances as stick-figure videos with their speech: the real motion beside generated
   samples of the checkpoint the run evaluated (a run that reused a model: its store entry).
 
 Exit status: 0 (the page's path printed), 2 for bad input (one line naming the file), 130 / 143 when
-interrupted (no page written; `gesture_lit.command`).
+interrupted (no page written; `gesture_lit.commands.runner`).
 """
 
 from __future__ import annotations
@@ -23,21 +23,19 @@ import base64
 import html
 import json
 import math
-import sys
 import tempfile
 from pathlib import Path
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import OmegaConf
 
-from gesture_lit.atomic import write_text_atomic
-from gesture_lit.checkpoint import CheckpointError, load_run
-from gesture_lit.command import command_app, run_app
 from gesture_lit.data.prepare import FeatureSettings, extract_utterance
 from gesture_lit.data.skeleton import joint_roles
-from gesture_lit.eval.curves import PANELS, learning_curve_figure, read_scalars
-from gesture_lit.inference import generate_samples, speech_batch
-from gesture_lit.render import _size, render_still, render_video, video_writer_available
-from gesture_lit.store import reused_store_checkpoint
+from gesture_lit.infra.atomic import write_text_atomic
+from gesture_lit.workflows.checkpoint import CheckpointError, load_run
+from gesture_lit.workflows.curves import PANELS, learning_curve_figure, read_scalars
+from gesture_lit.workflows.inference import generate_samples, speech_batch
+from gesture_lit.workflows.render import parse_size, render_still, render_video, video_writer_available
+from gesture_lit.workflows.store import reused_store_checkpoint
 
 
 class ReportError(ValueError):
@@ -184,7 +182,7 @@ def videos(
         translation_channels=bool(data.get("translation_channels", False)),
         align_tolerance_s=float(data.get("align_tolerance_s", 1.0)),
     )
-    size = _size(size)
+    size = parse_size(size)
     seeds = list(range(seed, seed + max(samples, 1)))
     names = joint_roles(joints)
     shown = []
@@ -311,24 +309,3 @@ def write_report(
         )
         write_text_atomic(out, page(run, metrics, curve, strip, shown))
     return out
-
-
-def report(cfg: DictConfig) -> list[Path]:
-    """Write the report of the settings of conf/report.yaml; returns [the page written]."""
-    if OmegaConf.is_missing(cfg, "run"):
-        raise ReportError("run=<run folder> is required")
-    settings = {k: cfg[k] for k in ("out", "utterances", "samples", "seed", "max_seconds", "size")}
-    return [write_report(str(cfg.run), **settings)]
-
-
-# Bad input: these errors, reported in one line, exit status 2; interrupted: no page is written.
-app = command_app("report", report, (ReportError, FileNotFoundError, ValueError), 2, "no report written")
-
-
-def main(argv: list[str] | None = None) -> int:
-    """The command line; returns the exit status (see the module docstring)."""
-    return run_app(app, argv)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

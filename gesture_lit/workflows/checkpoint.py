@@ -31,8 +31,8 @@ import torch
 from lightning.pytorch.plugins.io import TorchCheckpointIO
 
 from gesture_lit import models
-from gesture_lit.atomic import atomic_open
 from gesture_lit.data.datamodule import MinMaxScaler
+from gesture_lit.infra.atomic import atomic_open
 from gesture_lit.models.base import MODEL_CLASSES
 
 # The model classes a checkpoint may name (the run config's model._target_): every GestureModule subclass

@@ -29,9 +29,9 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from gesture_lit.atomic import copy_file_atomic, file_lock, write_json_atomic
-from gesture_lit.checkpoint import EVALUATION_MODEL_KEYS, CheckpointError, load_run, read_checkpoint
 from gesture_lit.data.skeleton import map_joints
+from gesture_lit.infra.atomic import copy_file_atomic, file_lock, write_json_atomic
+from gesture_lit.workflows.checkpoint import EVALUATION_MODEL_KEYS, CheckpointError, load_run, read_checkpoint
 
 log = logging.getLogger(__name__)
 

@@ -2,8 +2,8 @@
 uses (`find_checkpoint`), the WAV files of an `audio=` setting, a WAV's speech as the run's features and as a
 model batch, and samples drawn from the model with a noise draw per speech file (`noise_seed`).
 
-Pure workflow: no command-line parsing here (the commands are `gesture_lit.generate` and
-`gesture_lit.coverage`, each a Hydra app).
+Pure workflow: no command-line parsing here (the commands are `gesture_lit.commands.generate` and
+`gesture_lit.workflows.coverage`, each a Hydra app).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import torch
 
 from gesture_lit.data.features import load_sound, mfcc_from_sound, prosody_from_sound
 from gesture_lit.pretrained import SHIPPED_CHECKPOINT, SHIPPED_FACTS
-from gesture_lit.store import reused_store_checkpoint
+from gesture_lit.workflows.store import reused_store_checkpoint
 
 
 class GenerateError(ValueError):

@@ -1,10 +1,10 @@
 """Table 1 of the paper from the run folders of Hydra sweeps.
 
-    python -m gesture_lit.eval.table sweeps=<folder> [out=<folder>]          # a Hydra app on conf/table.yaml
-    python -m gesture_lit.eval.table 'sweeps=[<folder>,<folder>]' out=<folder>
+    python -m gesture_lit.commands.table sweeps=<folder> [out=<folder>]          # a Hydra app on conf/table.yaml
+    python -m gesture_lit.commands.table 'sweeps=[<folder>,<folder>]' out=<folder>
 
 Every job folder under the given folders (a folder holding `.hydra/overrides.yaml`) is read: its
-`metrics.json` (written by `gesture_lit.training.train`) says which Table 1 row it scores, whether it is a
+`metrics.json` (written by `gesture_lit.workflows.training.train`) says which Table 1 row it scores, whether it is a
 result (`status`) and its test-split KDE log-likelihood (nats per frame, mean and SE over the generation
 seeds). Jobs of one row (several seeds) are averaged. A job that failed, or never wrote its metrics, keeps its
 row in the table, marked with the reason; it never hides the other rows. The output is `table1.md` and
@@ -23,38 +23,28 @@ import json
 import math
 import os
 import re
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from gesture_lit.atomic import write_text_atomic
-from gesture_lit.command import command_app, run_app
 from gesture_lit.eval import measures as measure_registry
+from gesture_lit.eval.rows import (
+    DIFFUSION_ROW,
+    KEPT_D_STEPS_ROW,
+    OFFICIAL_SCHEDULE_ROW,
+    PAPER_TABLE1,
+    REFERENCE_ROWS,
+    VARIATING_TRAINING_ROW,
+)
+from gesture_lit.infra.atomic import write_text_atomic
 
-# Mean log-likelihood of the test set, Wu et al. 2021, Table 1 (Takeuchi corpus). The * rows generate with
-# one noise vector per sequence, the ** rows with variating noise (Algorithm 2) of chunk length F.
-PAPER_TABLE1 = {
-    "Ground Truth": -29.98,
-    "Baseline": -508.82,
-    "CGAN*": -245.67,
-    "Unrolled-CGAN*": -118.91,
-    "Proposed (F=20)**": -177.86,
-    "Proposed (F=30)**": -161.30,
-    "Proposed (F=40)**": -107.58,
-    "Proposed (F=50)**": -107.98,
-    "Proposed (F=60)**": -126.20,
-}
-# Rows the paper does not have that bracket a model, scored by every job (metrics.json "references",
-# `gesture_lit.eval.evaluate.reference_scores`): row name -> key.
-REFERENCE_ROWS = {"True sampler": "true_sampler", "Mismatched real motion": "mismatched_real_motion"}
 ROW_ORDER = ["Ground Truth", *REFERENCE_ROWS, *list(PAPER_TABLE1)[1:]]
 
 MISSING_METRICS = "no metrics.json (the job was killed or crashed before writing it)"
 NO_JOB = "no job folder scores this row"
 
-# What a job records when it starts (`gesture_lit.training.train`), before any data work: {"row", "seed"}. A job
+# What a job records when it starts (`gesture_lit.workflows.training.train`), before any data work: {"row", "seed"}. A job
 # killed before its metrics.json keeps its row in the table by it.
 RUN_FILE = "run.json"
 
@@ -90,15 +80,6 @@ def paired_measures() -> dict[str, tuple[tuple[str, ...], bool]]:
         **{m.paired: (("test", *m.keys), m.higher_is_better) for m in measure_registry.MEASURES if m.paired},
     }
 
-
-# Ablation rows (gesture_lit.training.table_row names them): what separates unrolling from training D more,
-# the released code's schedule from the paper's, and training with Algorithm 2's noise from generating with it.
-KEPT_D_STEPS_ROW = "CGAN (k D steps kept)"
-OFFICIAL_SCHEDULE_ROW = "Unrolled-CGAN (official schedule)"
-VARIATING_TRAINING_ROW = "Proposed (F={F}, trained with variating noise)"
-# Beyond the paper: the conditional diffusion model (gesture_lit/models/diffusion.py), against the paper's best
-# * and ** rows.
-DIFFUSION_ROW = "Diffusion"
 
 # "Paired differences": (row, the row it is compared with). Each difference is row - other, per training seed.
 PAIRS = [
@@ -140,32 +121,6 @@ def read_run_file(folder: Path) -> dict:
     except (OSError, UnicodeDecodeError, json.JSONDecodeError):
         return {}
     return facts if isinstance(facts, dict) else {}
-
-
-def row_name(
-    generative: bool,
-    unrolled: bool,
-    variating: bool,
-    F: object = None,
-    unroll_style: str = "paper",
-    trained_variating: bool = False,
-) -> str:
-    """The Table 1 row of a model: "Baseline" (deterministic), "CGAN*" / "Unrolled-CGAN*" (one noise vector per
-    utterance), "Proposed (F=<F>)**" (unrolled, variating noise with chunks of F frames) or "CGAN (F=<F>)**"
-    (not a paper row); the ablation rows: unroll_style "kept" -> KEPT_D_STEPS_ROW, "official" ->
-    OFFICIAL_SCHEDULE_ROW (with " (F=<F>)**" when generating with variating noise), and the proposed model
-    trained with variating noise -> VARIATING_TRAINING_ROW. The one row namer: `gesture_lit.training.table_row`
-    names a run's row with it from the run's model config."""
-    if not generative:
-        return "Baseline"
-    if unrolled and unroll_style in ("kept", "official"):
-        name = KEPT_D_STEPS_ROW if unroll_style == "kept" else OFFICIAL_SCHEDULE_ROW
-        return f"{name} (F={F})**" if variating else name
-    if variating:
-        if unrolled and trained_variating:
-            return VARIATING_TRAINING_ROW.format(F=F)
-        return f"{'Proposed' if unrolled else 'CGAN'} (F={F})**"
-    return "Unrolled-CGAN*" if unrolled else "CGAN*"
 
 
 def _failure_reason(metrics: dict) -> str:
@@ -612,45 +567,3 @@ def write_table(
     write_text_atomic(markdown_path, format_markdown(rows, jobs))
     write_text_atomic(csv_path, format_csv(rows))
     return markdown_path, csv_path
-
-
-class TableError(ValueError):
-    """Bad input to the table command (no such folder, no job folder in it); the message says which."""
-
-
-def table_command(cfg) -> list[Path]:
-    """Collect the jobs under `cfg.sweeps`, write table1.md and table1.csv to `cfg.out` (conf/table.yaml) and
-    print the table; returns the two files. Missing and failed jobs are rows of the table, not errors."""
-    from omegaconf import OmegaConf
-
-    if OmegaConf.is_missing(cfg, "sweeps"):
-        raise TableError("sweeps=<folder> (or 'sweeps=[<folder>,...]') is required")
-    sweeps = cfg.sweeps
-    folders = [Path(str(s)).expanduser() for s in (sweeps if OmegaConf.is_list(sweeps) else [sweeps])]
-    if not folders:
-        raise TableError("sweeps: an empty list")
-    try:
-        jobs = collect_jobs(*folders)
-    except FileNotFoundError as error:
-        raise TableError(str(error)) from None
-    if not jobs:
-        where = ", ".join(str(d) for d in folders)
-        raise TableError(f"no job folder (a folder holding .hydra/overrides.yaml) under {where}")
-    rows = table_rows(jobs)
-    out = Path(str(cfg.out)).expanduser() if cfg.out is not None else folders[0]
-    markdown_path, csv_path = write_table(rows, out, jobs)
-    print(format_markdown(rows, jobs))
-    print(f"{len(jobs)} jobs read", file=sys.stderr)
-    return [markdown_path, csv_path]
-
-
-def main(argv: list[str] | None = None) -> int:
-    """`python -m gesture_lit.eval.table sweeps=<folder or [folders]> [out=<folder>]`: a Hydra app on
-    conf/table.yaml (`--help` lists every setting). 0 when a table was written (missing jobs are rows of it),
-    2 for bad input (one line), see `gesture_lit.command`."""
-
-    return run_app(command_app("table", table_command, (TableError, OSError), 2, "nothing written"), argv)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

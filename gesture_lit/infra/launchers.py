@@ -2,7 +2,7 @@
 
 `${slurm_gpus:<trainer.accelerator>,<trainer.devices>}`: how many GPUs a job asks SLURM for. `trainer=gpu`
 trains on `trainer.devices` GPUs, so each job asks for that many; a CPU trainer asks for none, and no
-`--gpus-per-node` line is written (None). Registered with the other resolvers (`gesture_lit.naming`).
+`--gpus-per-node` line is written (None). Registered with the other resolvers (`gesture_lit.infra.naming`).
 """
 
 from __future__ import annotations

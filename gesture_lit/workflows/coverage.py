@@ -6,24 +6,20 @@ features (`MinMaxScaler`, in the checkpoint) holds that range, the min and max o
 feature's frames lie outside it (`coverage_warning`). From the command line, the fractions per recording and
 feature against a checkpoint (default: the shipped model):
 
-    python -m gesture_lit.coverage audio=<wav or folder of wavs> [ckpt=<run folder or .ckpt>]
-    python -m gesture_lit.coverage --help
+    python -m gesture_lit.commands.coverage audio=<wav or folder of wavs> [ckpt=<run folder or .ckpt>]
+    python -m gesture_lit.commands.coverage --help
 """
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-from omegaconf import OmegaConf
 
-from gesture_lit.checkpoint import load_run
-from gesture_lit.command import command_app, run_app
 from gesture_lit.data.features import PROSODY_COLUMNS
-from gesture_lit.inference import GenerateError, find_checkpoint, speech_features, speech_files
-from gesture_lit.pretrained import SHIPPED_CHECKPOINT
+from gesture_lit.workflows.checkpoint import load_run
+from gesture_lit.workflows.inference import speech_features
 
 
 def outside_range_fractions(frames: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
@@ -106,47 +102,3 @@ def pooled(rows: list[Coverage]) -> Coverage:
     names = list(rows[0].outside)
     outside = {name: sum(row.frames * row.outside[name] for row in rows) / total for name in names}
     return Coverage(total, outside, {name: max(row.beyond[name] for row in rows) for name in names})
-
-
-def coverage_command(cfg) -> list[Path]:
-    """Print the coverage of `cfg.audio`'s recordings against `cfg.ckpt`'s training range (conf/coverage.yaml);
-    writes nothing."""
-    if OmegaConf.is_missing(cfg, "audio"):
-        raise GenerateError("audio=<wav file or folder> is required")
-    wavs = speech_files(cfg.audio)
-    checkpoint = (
-        SHIPPED_CHECKPOINT
-        if cfg.ckpt is None
-        else find_checkpoint(str(cfg.ckpt), Path(str(cfg.outputs)), str(cfg.which))
-    )
-    rows = measure(wavs, checkpoint)
-    print(
-        f"% of frames outside the training range of {checkpoint} (in brackets: the farthest value past the "
-        "range, in % of the range's width)"
-    )
-    labelled = [(str(wav), row) for wav, row in zip(wavs, rows)]
-    if len(rows) > 1:
-        labelled.append((f"all {len(rows)} recordings", pooled(rows)))
-    for label, row in labelled:
-        cells = ", ".join(
-            f"{name} {100 * row.outside[name]:.1f} % ({100 * row.beyond[name]:.0f} %)" for name in row.outside
-        )
-        print(f"{label} ({row.frames} frames): {cells}")
-    return []
-
-
-def _app():
-    # Bad input (a missing or unreadable WAV, a checkpoint that is not one): one line, exit status 2.
-    return command_app(
-        "coverage", coverage_command, (GenerateError, OSError, ValueError), 2, "nothing written"
-    )
-
-
-def main(argv: list[str] | None = None) -> int:
-    """`python -m gesture_lit.coverage audio=<wav or folder> [ckpt=<run or .ckpt>]`: a Hydra app on
-    conf/coverage.yaml (`--help` lists every setting)."""
-    return run_app(_app(), argv)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -9,14 +9,14 @@ but the positions, so a long motion renders in bounded memory. H.264 video, AAC 
 
 Command line (a Hydra app on ``conf/render.yaml``: ``--help`` lists the settings, ``-m`` sweeps)::
 
-    python -m gesture_lit.render <file.npy | file.bvh> [audio=<wav>] [out=<file.mp4>] [fps=20]
+    python -m gesture_lit.commands.render <file.npy | file.bvh> [audio=<wav>] [out=<file.mp4>] [fps=20]
                                  [max_seconds=<s>] [size=<W>x<H>] [title=<text>]
 
 The first argument, a file, is short for ``motion=<file>``. A .npy holds (T, 33) positions (the 11
 ``UPPER_BODY_JOINTS``, joint-major x, y, z) at ``fps``; a .bvh is read, its FK positions (translation
 channels applied) of every node drawn with the bones of its hierarchy, resampled to 20 fps. The output
 defaults to the input's path with the suffix .mp4; the path is printed. Exit status: 0, 1 for bad input (one
-line), 130 / 143 when interrupted (no video written; see ``gesture_lit.command``).
+line), 130 / 143 when interrupted (no video written; see ``gesture_lit.commands.runner``).
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ from __future__ import annotations
 import os
 import re
 import subprocess
-import sys
 import tempfile
 import uuid
 from collections.abc import Sequence
@@ -33,14 +32,12 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from omegaconf import DictConfig, OmegaConf
 from tqdm.auto import tqdm
 
-from gesture_lit.checks import load_numbers
-from gesture_lit.command import command_app, in_multirun, run_app
 from gesture_lit.data.bvh import Bvh, forward_kinematics, load_bvh, resample
 from gesture_lit.data.skeleton import UPPER_BODY_CHAINS, UPPER_BODY_JOINTS
-from gesture_lit.export import as_joint_frames
+from gesture_lit.infra.checks import load_numbers
+from gesture_lit.workflows.export import as_joint_frames
 
 SIDE_COLOURS = {"left": "#d62728", "right": "#1f77b4", "centre": "#444444"}
 DEFAULT_SIZE = (960, 480)  # pixels, width x height; both even (the H.264 encoder needs even sizes)
@@ -379,13 +376,7 @@ def load_motion(path, fps: float = 20.0, max_seconds: float | None = None):
     raise ValueError(f"{path}: unknown motion file type {path.suffix!r} (expected .npy or .bvh)")
 
 
-def _number(value, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{key} takes a number, got {value!r}")
-    return float(value)
-
-
-def _size(value) -> tuple[int, int]:
+def parse_size(value) -> tuple[int, int]:
     """The `size` setting, `<W>x<H>` (or a [W, H] list) -> (width, height)."""
     parts = str(value).lower().split("x") if isinstance(value, str) else list(value)
     try:
@@ -395,56 +386,3 @@ def _size(value) -> tuple[int, int]:
     if len(size) != 2:
         raise ValueError(f"size takes <width>x<height> in pixels, e.g. 960x480, got {value!r}")
     return size
-
-
-def render_command(cfg: DictConfig) -> list[Path]:
-    """Render the video of the settings of conf/render.yaml; returns [the .mp4 written]."""
-    if OmegaConf.is_missing(cfg, "motion"):
-        raise ValueError("motion=<file.npy | file.bvh> is required")
-    source = Path(str(cfg.motion)).expanduser()
-    fps = _number(cfg.fps, "fps")
-    max_seconds = None if cfg.max_seconds is None else _number(cfg.max_seconds, "max_seconds")
-    size = _size(cfg.size)
-    positions, names, bones, fps = load_motion(source, fps, max_seconds)
-    if cfg.out is not None:
-        out = Path(str(cfg.out)).expanduser()
-    elif in_multirun():
-        out = Path(cfg.paths.output_dir) / f"{source.stem}.mp4"
-    else:
-        out = source.with_suffix(".mp4")
-    render_video(
-        positions,
-        out,
-        fps=fps,
-        joint_names=names,
-        audio=None if cfg.audio is None else Path(str(cfg.audio)).expanduser(),
-        bones=bones,
-        title=source.name if cfg.title is None else str(cfg.title),
-        size=size,
-        max_seconds=max_seconds,
-    )
-    return [out]
-
-
-# Bad input: these errors, reported in one line, exit status 1; interrupted: the temporary video is removed.
-app = command_app("render", render_command, (ValueError, OSError, RuntimeError), 1, "no video written")
-
-
-def _as_override(path: str) -> str:
-    """`motion=<path>`, the path quoted where Hydra's override grammar would read its characters."""
-    if re.fullmatch(r"[\w./~+@%-]+", path):
-        return f"motion={path}"
-    return "motion='" + path.replace("\\", "\\\\").replace("'", "\\'") + "'"
-
-
-def main(argv=None) -> int:
-    """The command line (see the module docstring; `argv`: its arguments, default the process's). Returns
-    the exit status: 0, 1 with a one-line message, 130 / 143 when interrupted."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and "=" not in argv[0] and not argv[0].startswith("-"):
-        argv[0] = _as_override(argv[0])  # the motion file given first, as before the Hydra command line
-    return run_app(app, argv)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,9 +1,9 @@
 """Learning curves: dev KDE and bone-length error against training iteration, read from runs' TensorBoard logs.
 
-    python -m gesture_lit.eval.curves 'runs=[<run folder>,<run folder>]' out=docs/results/learning_curves.png
-    python -m gesture_lit.eval.curves runs=<GAN run folder> discriminator=true out=d_curves.png
+    python -m gesture_lit.commands.curves 'runs=[<run folder>,<run folder>]' out=docs/results/learning_curves.png
+    python -m gesture_lit.commands.curves runs=<GAN run folder> discriminator=true out=d_curves.png
 
-A Hydra app on conf/curves.yaml (`--help` lists every setting; exit status as `gesture_lit.command`'s: 2 where
+A Hydra app on conf/curves.yaml (`--help` lists every setting; exit status as `gesture_lit.commands.runner`'s: 2 where
 a run folder has no logs). `discriminator=true` draws instead, one panel per run, what D says at each validation (`DISCRIMINATOR_TAGS`, from
 `GanModule`): its mean output on the last training batch's real poses, on the dev split's real poses (a D far
 more sure of training sequences than of dev ones has memorised them) and on G's poses for the dev speech.
@@ -19,13 +19,9 @@ which wrote a validation after iteration i at step i - 1 (the batches that had s
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
-from omegaconf import OmegaConf
-
-from gesture_lit.command import command_app, run_app
 
 # Panels of the figure: TensorBoard tag -> (axis label, y scale). The KDE spans -1e5 .. -30 over a run, so its
 # axis is symmetric-log (linear within 100 nats of 0).
@@ -127,48 +123,3 @@ def discriminator_figure(curves: dict[str, dict[str, tuple[np.ndarray, np.ndarra
         axis.legend(fontsize=7)
     figure.tight_layout()
     return figure
-
-
-class CurvesError(ValueError):
-    """Bad input to the curves command: no run folder given, or one without TensorBoard logs."""
-
-
-def curves_command(cfg) -> list[Path]:
-    """Read every run's scalars, plot them (conf/curves.yaml), write the PNG; print each run's best dev KDE.
-    Returns the written PNG."""
-    if OmegaConf.is_missing(cfg, "runs"):
-        raise CurvesError("runs=<run folder or [folders]> is required")
-    runs = cfg.runs if OmegaConf.is_list(cfg.runs) else [cfg.runs]
-    if not runs:
-        raise CurvesError("runs=[] names no run folder")
-    curves = {}
-    try:
-        for run in map(Path, map(str, runs)):
-            label = run_label(run)
-            curves[f"{label} ({run.name})" if label in curves else label] = read_scalars(run)
-    except FileNotFoundError as error:
-        raise CurvesError(str(error)) from None
-    figure = discriminator_figure(curves) if cfg.discriminator else learning_curve_figure(curves)
-    out = Path(str(cfg.out))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(out, dpi=110)
-    for label, scalars in curves.items():
-        kde = scalars.get("val/kde")
-        if kde is not None and len(kde[1]):
-            best = int(np.argmax(kde[1]))
-            print(
-                f"{label}: best dev KDE {kde[1][best]:.1f} at iteration {kde[0][best]}, last {kde[1][-1]:.1f}",
-                file=sys.stderr,
-            )
-    return [out]
-
-
-def main(argv: list[str] | None = None) -> int:
-    """The command line; returns the exit status: 0 when the figure was written, 2 when a run folder has no
-    logs (see `gesture_lit.command`)."""
-    app = command_app("curves", curves_command, (CurvesError,), 2, "no figure written")
-    return run_app(app, argv)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -17,7 +17,7 @@ from numbers import Real
 
 import torch
 
-from gesture_lit.checks import check_integer
+from gesture_lit.infra.checks import check_integer
 
 NOISE_KINDS = ("repeat", "variating")
 

@@ -7,7 +7,7 @@
     python generate.py -m audio=a.wav,b.wav seed=0,1        # a multirun: each job in its own folder
 
 For each of `samples` noise seeds (seed, seed + 1, ...) it writes `<wav name>_sample<k>.npy` (T x 33 poses,
-file units, 20 fps), `.bvh` (the full skeleton, by inverse kinematics, see `gesture_lit.export`; with
+file units, 20 fps), `.bvh` (the full skeleton, by inverse kinematics, see `gesture_lit.workflows.export`; with
 `skeleton`, another character's, `template`, its motion carried over onto its bones) and, with
 video=true, `.mp4` (stick figure with the speech as sound track; the default where the optional `video`
 extra, imageio-ffmpeg, is installed, and said so where it is not). Without `ckpt` it takes the most recent
@@ -15,10 +15,10 @@ finished run under outputs/ (naming it), or, where there is none, the model ship
 (`gesture_lit/pretrained/`). Nothing already there is replaced unless overwrite=true, and a killed run's
 leftovers in an output folder are removed by the next run (`heal_interrupted`).
 Features are extracted with the training run's settings and scaled with its scalers, both read from the
-checkpoint, which is data: loading it runs no code from it (see `gesture_lit.checkpoint`). Where more than
+checkpoint, which is data: loading it runs no code from it (see `gesture_lit.workflows.checkpoint`). Where more than
 `coverage_warning` (2 %) of a feature's frames lie outside the range of the model's training speech, one
-warning line per WAV names the features and fractions (see `gesture_lit.coverage`). Exit status and error
-reports: see `gesture_lit.command`.
+warning line per WAV names the features and fractions (see `gesture_lit.workflows.coverage`). Exit status and error
+reports: see `gesture_lit.commands.runner`.
 """
 
 from __future__ import annotations
@@ -32,15 +32,15 @@ from typing import Any, NamedTuple
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from gesture_lit.atomic import atomic_open, process_alive, remove_stale_temporaries, write_text_atomic
-from gesture_lit.checkpoint import CheckpointError, load_run
-from gesture_lit.checks import check_integer
-from gesture_lit.command import command_app, in_multirun, run_app
-from gesture_lit.coverage import coverage_warning
+from gesture_lit.commands.runner import command_app, in_multirun, run_app
 from gesture_lit.data.bvh import load_bvh
 from gesture_lit.data.skeleton import UPPER_BODY_JOINTS, choose_skeleton, joint_roles, skeleton_from_data
-from gesture_lit.export import export_bvh, retarget_positions
-from gesture_lit.inference import (
+from gesture_lit.infra.atomic import atomic_open, process_alive, remove_stale_temporaries, write_text_atomic
+from gesture_lit.infra.checks import check_integer
+from gesture_lit.workflows.checkpoint import CheckpointError, load_run
+from gesture_lit.workflows.coverage import coverage_warning
+from gesture_lit.workflows.export import export_bvh, retarget_positions
+from gesture_lit.workflows.inference import (
     GenerateError,
     find_checkpoint,
     generate_samples,
@@ -48,7 +48,7 @@ from gesture_lit.inference import (
     speech_features,
     speech_files,
 )
-from gesture_lit.render import render_video, video_writer_available
+from gesture_lit.workflows.render import render_video, video_writer_available
 
 
 def template_skeleton(template: str | None, skeleton: dict | None):
