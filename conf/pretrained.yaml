@@ -1,4 +1,4 @@
-# Entry config of python -m gesture_lit.commands.pretrained (gesture_lit/pretrained/__init__.py): ship a finished run's
+# Entry config of python -m gesture_lit.commands.pretrained (gesture_lit/workflows/ship.py): ship a finished run's
 # model inside the package, as the model generate.py uses where no run is found (a maintainer's step; commit
 # both files it writes: gesture_lit/pretrained/default.ckpt and default.json).
 defaults:

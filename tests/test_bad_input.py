@@ -471,7 +471,9 @@ def test_a_full_disk_is_one_line_exit_2_and_marks_the_run_failed(tmp_path):
         result = train_limited(cache, run)
         output = result.stdout + result.stderr
         assert result.returncode == 2 and "Traceback" not in output, output[-3000:]
-        (line,) = [line for line in output.splitlines() if line.startswith("train: ")]  # the runner's one line
+        (line,) = [
+            line for line in output.splitlines() if line.startswith("train: ")
+        ]  # the runner's one line
         assert "OSError: [Errno 27] File too large" in line and named in line and str(run) in line
         recorded = json.loads((run / "metrics.json").read_text())
         assert recorded["status"] == "failed" and "File too large" in recorded["error"]

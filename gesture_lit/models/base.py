@@ -84,6 +84,14 @@ class GestureModule(L.LightningModule):
         return cls.row or cls.__name__
 
     @classmethod
+    def data_arguments(cls, hparams, data) -> dict:
+        """The constructor arguments the model built with `hparams` (its config's `model` section) takes from
+        the data, `data` being the set-up `GestureDataModule` (`gesture_lit.workflows.training.build_model`
+        passes them beside the config's): the sizes of its speech input and of a pose. A model that needs more
+        of the data (skeleton or pose statistics, another speech feature) extends this."""
+        return {"speech_dim": data.speech_dim, "pose_dim": data.pose_dim}
+
+    @classmethod
     def batches_per_iteration_of(cls, hparams) -> int:
         """How many independent random training batches one iteration of the model built with `hparams` (its
         config's `model` section) draws: the data module's `batches_per_iteration`, set from this before the

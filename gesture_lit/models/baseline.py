@@ -196,6 +196,14 @@ class BaselineModule(GestureModule):
     row = "Baseline"
     steps_per_iteration = 1  # optimizer steps (global_step increments) per training iteration
 
+    @classmethod
+    def data_arguments(cls, hparams, data) -> dict:
+        """The sizes, the speech size being that of `speech_feature` (the MFCCs by default)."""
+        arguments = super().data_arguments(hparams, data)
+        if hparams.get("speech_feature", "mfcc") == "mfcc":
+            arguments["speech_dim"] = data.settings.n_mfcc
+        return arguments
+
     def __init__(
         self,
         speech_dim: int = 26,

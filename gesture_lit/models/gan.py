@@ -151,6 +151,17 @@ class GanModule(GestureModule):
         steps = hparams.get("unroll_steps") or 0
         return steps + 1 if hparams.get("unroll_style", "paper") in FRESH_BATCH_STYLES else 1
 
+    @classmethod
+    def data_arguments(cls, hparams, data) -> dict:
+        """The sizes, and the statistics the skeleton output layer (`skeleton_output`) and the standardising or
+        velocity-seeing D (`discriminator_standardize`, `discriminator_velocity`) are built from."""
+        arguments = super().data_arguments(hparams, data)
+        if hparams.get("skeleton_output"):
+            arguments["skeleton"] = data.skeleton_statistics()
+        if hparams.get("discriminator_standardize") or hparams.get("discriminator_velocity"):
+            arguments["pose_statistics"] = data.pose_statistics()
+        return arguments
+
     def __init__(
         self,
         speech_dim: int = 6,

@@ -85,14 +85,9 @@ def with_chosen_joints(cfg: DictConfig, datamodule) -> DictConfig:
 
 
 def build_model(cfg: DictConfig, datamodule):
-    """The model of `cfg.model`, sized from the data (speech feature and pose dimensions)."""
-    speech_key = cfg.model.get("speech_feature", "speech")
-    dims = {"speech": datamodule.speech_dim, "mfcc": datamodule.settings.n_mfcc}
-    from_data = {"speech_dim": dims[speech_key], "pose_dim": datamodule.pose_dim}
-    if cfg.model.get("skeleton_output"):
-        from_data["skeleton"] = datamodule.skeleton_statistics()
-    if cfg.model.get("discriminator_standardize") or cfg.model.get("discriminator_velocity"):
-        from_data["pose_statistics"] = datamodule.pose_statistics()
+    """The model of `cfg.model`, with what its class takes from the data (`GestureModule.data_arguments`:
+    sizes, statistics)."""
+    from_data = get_class(cfg.model._target_).data_arguments(cfg.model, datamodule)
     # _convert_="all": the arguments arrive as plain dicts and lists (no DictConfig), which is what lets the
     # saved hyper-parameters load with weights_only=True.
     return instantiate(cfg.model, _convert_="all", **from_data)
