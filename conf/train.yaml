@@ -128,6 +128,9 @@ divergence:
 # Evaluation at the end of training (test split).
 eval:
   seeds: [0, 1, 2, 3, 4]   # generation seeds; the paper averages 5 KDE computations
+  # The split scored and written to metrics.json (under its name): test (what Table 1 reports) or dev (what
+  # settings are tuned on: `python train.py ... eval.split=dev`, then `python -m gesture_lit.commands.table`).
+  split: test
   # A run whose samples with different noise differ by less than this fraction of the real data's spread
   # has collapsed (its generator ignores z); its metrics.json says so.
   collapse_fraction: 0.02

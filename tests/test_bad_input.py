@@ -562,6 +562,7 @@ def test_a_wav_whose_header_claims_more_than_it_holds_is_one_line_naming_it(tmp_
         (["model=unrolled_cgan", "noise.p_repeat=0.3"], "noise.p_repeat=0.3 cannot act with noise=repeat"),
         # the proposed model generates with variating noise: noise=repeat would score another row
         (["noise=repeat"], "model.eval_noise=variating contradicts noise=repeat"),
+        (["eval.split=val"], "eval.split must be test or dev, got 'val'"),
     ],
 )
 def test_noise_settings_that_cannot_act_fail_naming_the_key(overrides, message, tmp_path):

@@ -272,6 +272,42 @@ def test_main_exits_2_when_no_job_is_found(tmp_path, capsys):
     assert not list(tmp_path.rglob("table1.*"))
 
 
+def dev_scored(metrics):
+    """The same job scored on the dev split (`eval.split=dev`): its scores under "dev", "split" saying so."""
+    metrics = dict(metrics, split="dev")
+    metrics["dev"] = dict(metrics.pop("test"), n_sequences=45, n_frames=1234)
+    return metrics
+
+
+def test_a_sweep_scored_on_dev_gives_a_dev_table_with_its_paired_differences(tmp_path, capsys):
+    sweep = tmp_path / "dev"
+    for seed, (unrolled, cgan) in enumerate([(-50.0, -60.0), (-52.0, -61.0)]):
+        for number, (name, kde) in enumerate([("Unrolled-CGAN*", unrolled), ("CGAN*", cgan)]):
+            write_job(
+                sweep,
+                2 * seed + number,
+                [f"seed={seed}", name],
+                dev_scored(metrics_for(name, kde, seed=seed)),
+            )
+    assert table_command.main([f"sweeps={sweep}"]) == 0
+    markdown = (sweep / "table1.md").read_text()
+    assert "Dev split: 45 utterances, 1,234 frames." in markdown
+    rows = row_by_name(table_rows(collect_jobs(sweep)))
+    assert rows["Unrolled-CGAN*"]["kde_mean"] == -51.0 and rows["Unrolled-CGAN*"]["status"] == "ok"
+    (kde,) = [d for d in table.paired_differences(collect_jobs(sweep)) if d.measure == "KDE"]
+    assert (kde.row, kde.other, kde.differences) == ("Unrolled-CGAN*", "CGAN*", [10.0, 9.0])
+
+
+def test_the_table_command_refuses_jobs_scored_on_different_splits_in_one_line(tmp_path, capsys):
+    sweep = tmp_path / "mixed"
+    write_job(sweep, 0, ["seed=0"], metrics_for("CGAN*", -60.0))
+    write_job(sweep, 1, ["seed=1"], dev_scored(metrics_for("CGAN*", -61.0, seed=1)))
+    assert table_command.main([f"sweeps={sweep}"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line == "table: the jobs were scored on different splits (dev, test): one table each"
+    assert not list(sweep.rglob("table1.*"))
+
+
 # ---- sweeps/table1.py ------------------------------------------------------------------------------------
 
 

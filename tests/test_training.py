@@ -153,8 +153,17 @@ def test_runs_differing_only_in_evaluation_settings_share_one_trained_model(tmp_
         tmp_path / "c",
         shared_cache,
     )
-    a, b, c = train(first), train(second), train(third)
+    on_dev = compose_config(
+        ["model=unrolled_cgan", "experiment=tiny", "eval.split=dev", f"paths.log_dir={store}"],
+        tmp_path / "d",
+        shared_cache,
+    )
+    a, b, c, d = train(first), train(second), train(third), train(on_dev)
     assert a["checkpoint_source"] == "trained" and c["checkpoint_source"] == "trained"
+    # scored on the dev split (eval.split=dev: what settings are tuned on), with the same trained model
+    assert d["checkpoint_source"].startswith("reused") and d["split"] == "dev" and "test" not in d
+    assert d["dev"]["n_frames"] != a["test"]["n_frames"]  # other utterances
+    assert d["ground_truth"]["kde_mean"] != a["ground_truth"]["kde_mean"]
     assert b["checkpoint_source"].startswith("reused")
     assert b["row"] == "Proposed (F=20)**" and a["row"] == "Unrolled-CGAN*"
     assert b["iterations"] == a["iterations"]

@@ -1,9 +1,16 @@
-"""`python -m gesture_lit.commands.realism ...`: how a corpus moves (`gesture_lit.data.realism`): joint
-displacement, coordinate ranges, wrist speed in speech and in pauses, written as figures and JSON. A Hydra app on
-conf/realism.yaml (`--help`); exit status 0, 2 for bad input (`gesture_lit.commands.runner`).
+"""`python -m gesture_lit.commands.realism [data=...] [split=train] [out=<file.json>]`: how a corpus moves
+(`gesture_lit.data.realism`): joint displacement, coordinate ranges, wrist speed in speech and in pauses,
+printed and, with `out`, written as JSON. A Hydra app on conf/realism.yaml (`--help`); exit status 0, 2 for
+bad input (`gesture_lit.commands.runner`).
 """
 
 from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from hydra.utils import instantiate
 
 from gesture_lit.commands.runner import command_app, run_app
 from gesture_lit.data.realism import (
@@ -15,11 +22,6 @@ from gesture_lit.data.skeleton import joint_roles
 
 def realism_command(cfg) -> list:
     """`python -m gesture_lit.commands.realism`: the figures of one split of a corpus (conf/realism.yaml)."""
-    import json
-    from pathlib import Path
-
-    from hydra.utils import instantiate
-
     if cfg.split not in ("train", "dev", "test"):
         raise ValueError(f"split must be train, dev or test, got {cfg.split!r}")
     datamodule = instantiate(cfg.data, progress=False)
@@ -53,12 +55,10 @@ def realism_command(cfg) -> list:
 
 
 def main(argv=None) -> int:
-
+    """The command line; returns the exit status."""
     app = command_app("realism", realism_command, (ValueError, OSError), 2, "no figures written")
     return run_app(app, argv)
 
 
 if __name__ == "__main__":
-    import sys
-
     sys.exit(main())

@@ -82,8 +82,9 @@ def _value(record, keys: tuple):
 def metrics_rows(metrics: dict) -> list[tuple[str, dict]]:
     """(row name, scored split) of the model and of each reference the run scored."""
     rows = []
-    if isinstance(metrics.get("test"), dict):
-        rows.append((f"this run: {metrics.get('row', 'model')}", metrics["test"]))
+    scored = metrics.get(str(metrics.get("split", "test")))
+    if isinstance(scored, dict):
+        rows.append((f"this run: {metrics.get('row', 'model')}", scored))
     if isinstance(metrics.get("ground_truth"), dict):
         rows.append(("Ground Truth (in-sample)", metrics["ground_truth"]))
     for key, name in REFERENCES.items():

@@ -73,12 +73,19 @@ def markdown_headers() -> dict[str, str]:
 
 
 def paired_measures() -> dict[str, tuple[tuple[str, ...], bool]]:
-    """The measures of the paired differences: name -> (path of keys in a job's metrics, True where higher is
-    better): the protocol's KDE, then the registry's measures that have a `paired` name."""
+    """The measures of the paired differences: name -> (path of keys in a job's scored split, True where higher
+    is better): the protocol's KDE, then the registry's measures that have a `paired` name."""
     return {
-        "KDE": (("test", "kde_mean"), True),
-        **{m.paired: (("test", *m.keys), m.higher_is_better) for m in measure_registry.MEASURES if m.paired},
+        "KDE": (("kde_mean",), True),
+        **{m.paired: (m.keys, m.higher_is_better) for m in measure_registry.MEASURES if m.paired},
     }
+
+
+def scored_split(metrics: dict | None):
+    """A job's scores of the split it was scored on: metrics.json's "split" names it (`eval.split`; runs that
+    do not say were scored on test)."""
+    metrics = metrics or {}
+    return metrics.get(str(metrics.get("split", "test")))
 
 
 # "Paired differences": (row, the row it is compared with). Each difference is row - other, per training seed.
@@ -158,9 +165,13 @@ def read_job(folder: Path) -> JobResult:
     elif metrics.get("status") != "ok":
         status, reason = "failed", f"{path}: unknown status {metrics.get('status')!r}"
     else:
-        test = metrics.get("test")
+        test = scored_split(metrics)
         if not isinstance(test, dict) or not all(_is_number(test.get(k)) for k in ("kde_mean", "kde_se")):
-            status, reason = "missing", f"{path}: status ok but no numeric test.kde_mean and test.kde_se"
+            split = metrics.get("split", "test")
+            status, reason = (
+                "missing",
+                f"{path}: status ok but no numeric {split}.kde_mean and {split}.kde_se",
+            )
     return JobResult(folder, str(row), status, reason, metrics)
 
 
@@ -278,7 +289,7 @@ def _reference_row(name: str, jobs: list[JobResult], columns: list[str]) -> dict
 
 def _scored_test(metrics: dict | None) -> dict | None:
     """The job's test scores when it has them (an ok job, or one judged failed after evaluation)."""
-    test = (metrics or {}).get("test")
+    test = scored_split(metrics)
     if isinstance(test, dict) and _is_number(test.get("kde_mean")) and _is_number(test.get("kde_se")):
         return test
     return None
@@ -321,7 +332,7 @@ def table_rows(jobs: list[JobResult]) -> list[dict]:
                 rows.append(_reference_row(name, jobs, columns))
             continue
         row_jobs = by_row.get(name, [])
-        ok_tests = [j.metrics["test"] for j in row_jobs if j.status == "ok"]
+        ok_tests = [scored_split(j.metrics) for j in row_jobs if j.status == "ok"]
         row = {c: None for c in columns}
         row.update(row=name, paper=PAPER_TABLE1.get(name), n_jobs=len(ok_tests), status=_row_status(row_jobs))
         if not ok_tests:
@@ -413,7 +424,7 @@ def paired_differences(jobs: list[JobResult], pairs=PAIRS, measures=None) -> lis
                 j
                 for name in (row, other)
                 for j in by_row[name].values()
-                if _nested(j.metrics, keys) is not None
+                if _nested(scored_split(j.metrics), keys) is not None
             ]
             if not scored:  # a measure these jobs do not have (an older metrics.json, a real corpus)
                 continue
@@ -422,7 +433,8 @@ def paired_differences(jobs: list[JobResult], pairs=PAIRS, measures=None) -> lis
                 values, reasons = [], []
                 for name in (row, other):
                     job = by_row[name].get(seed)
-                    value = _nested(job.metrics, keys) if job is not None and job.status == "ok" else None
+                    ok = job is not None and job.status == "ok"
+                    value = _nested(scored_split(job.metrics), keys) if ok else None
                     if job is None:
                         reasons.append(f"no {name} job")
                     elif job.status != "ok":
@@ -492,7 +504,14 @@ def split_facts(jobs: list[JobResult]) -> str:
         {(t.get("n_sequences"), t.get("n_frames")) for t in tests if _is_number(t.get("n_frames"))}
     )
     if sizes:
-        facts.append("Test split: " + "; ".join(f"{n} utterances, {m:,} frames" for n, m in sizes) + ".")
+        splits = sorted(
+            {str((j.metrics or {}).get("split", "test")) for j in jobs if _scored_test(j.metrics)}
+        )
+        facts.append(
+            f"{' and '.join(splits).capitalize()} split: "
+            + "; ".join(f"{n} utterances, {m:,} frames" for n, m in sizes)
+            + "."
+        )
     bandwidths = sorted({b for t in tests if (b := _nested(t, ("kde_fixed_bandwidth", "bandwidth")))})
     if bandwidths:
         facts.append(

@@ -84,6 +84,15 @@ def with_chosen_joints(cfg: DictConfig, datamodule) -> DictConfig:
     return OmegaConf.merge(cfg, {"data": {"joints": list(datamodule.settings.joints)}})
 
 
+def scored_split_name(cfg: DictConfig) -> str:
+    """The split a run is scored on, `eval.split`: test (what Table 1 reports) or dev (what settings are tuned
+    on); metrics.json keeps its scores under that name and says which in "split"."""
+    split = cfg.eval.get("split", "test")
+    if split not in ("test", "dev"):
+        raise ValueError(f"eval.split must be test or dev, got {split!r}")
+    return str(split)
+
+
 def build_model(cfg: DictConfig, datamodule):
     """The model of `cfg.model`, with what its class takes from the data (`GestureModule.data_arguments`:
     sizes, statistics)."""
@@ -150,7 +159,7 @@ def diagnose(metrics: dict, train_stats: dict, is_generative: bool, collapse_fra
     problems = []
     if not is_generative:
         return problems
-    test = metrics["test"]
+    test = metrics[metrics.get("split", "test")]
     if test["noise_spread"] < collapse_fraction * test["real_spread"]:
         problems.append(
             f"mode collapse: samples with different noise differ by {test['noise_spread']:.4g} per value, "
@@ -370,6 +379,7 @@ CHOICE_KEYS = {"divergence.on_nan": ("stop", "rollback")}
 def check_config(cfg: DictConfig) -> None:
     """Fail at once, naming the key, on values that would otherwise fail late (after feature extraction) or
     train something else than asked."""
+    scored_split_name(cfg)
     for key, (minimum, nullable) in INTEGER_KEYS.items():
         if OmegaConf.select(cfg, key, default="absent") == "absent":
             continue
@@ -470,18 +480,20 @@ def train(cfg: DictConfig) -> dict:
         return {}
 
     seeds = list(cfg.eval.seeds)
-    bandwidth = reference_bandwidth(datamodule, "test", seeds)  # every row is also scored at this one
+    split = scored_split_name(cfg)
+    bandwidth = reference_bandwidth(datamodule, split, seeds)  # every row is also scored at this one
     metrics = {
         "status": "ok",
         "problems": [],
         "row": table_row(cfg),
         "model": cfg.model._target_.rsplit(".", 1)[-1],
         "seed": int(cfg.seed),
+        "split": split,
         **facts,
-        "test": evaluate_model(model, datamodule, "test", seeds, bandwidth, gesture_metrics),
-        "ground_truth": ground_truth_kde(datamodule, "test", bandwidth, gesture_metrics),
+        split: evaluate_model(model, datamodule, split, seeds, bandwidth, gesture_metrics),
+        "ground_truth": ground_truth_kde(datamodule, split, bandwidth, gesture_metrics),
         "references": cached_reference_scores(
-            cfg.eval.get("references_cache"), datamodule, "test", seeds, bandwidth, gesture_metrics
+            cfg.eval.get("references_cache"), datamodule, split, seeds, bandwidth, gesture_metrics
         )
         if cfg.eval.get("references")
         else {},
@@ -489,7 +501,7 @@ def train(cfg: DictConfig) -> dict:
     }
     if gesture_metrics is not None and gesture_metrics.ready:
         metrics["fgd_extractor"] = gesture_metrics.extractor_facts()
-    samples, real = metrics["test"].pop("_samples"), metrics["test"].pop("_real")
+    samples, real = metrics[split].pop("_samples"), metrics[split].pop("_real")
     first_seed_samples = samples[next(iter(samples))]
     figures = speed_histogram_figures(first_seed_samples, real, datamodule, metrics["row"])
     # A run that reused a trained model has no trainer: it gets loggers of its own, so that every run of a
@@ -534,7 +546,8 @@ def final_metrics(metrics: dict) -> dict:
     """The run's headline numbers for TensorBoard's HParams tab (tag -> float): test KDE (mean, standard
     error), the ground truth's, noise and real spread (scaled units), bone-length error (cm), the speed
     histograms' Hellinger distance, the mode coverage gap, FGD, beat consistency and the timing score; the ones a run lacks are left out."""
-    test, motion = metrics["test"], metrics["test"].get("motion", {})
+    test = metrics[metrics.get("split", "test")]
+    motion = test.get("motion", {})
     values = {
         "hparam/test_kde": test.get("kde_mean"),
         "hparam/test_kde_se": test.get("kde_se"),
@@ -610,7 +623,7 @@ def _flatten(tree: dict, prefix: str = "") -> dict:
 
 
 def _report(metrics: dict, output_dir: Path) -> None:
-    test = metrics["test"]
+    test = metrics[metrics.get("split", "test")]
     lines = [
         f"run folder: {output_dir}",
         f"  metrics:      {output_dir / 'metrics.json'}",
