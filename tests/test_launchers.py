@@ -160,7 +160,8 @@ def test_a_sweep_through_the_slurm_launcher_on_a_stand_in_cluster(tmp_path):
     command += [f"hydra.sweep.dir={sweep}", f"paths.log_dir={tmp_path / 'logs'}"]
     command += [f"paths.cache_dir={tmp_path / 'cache'}", "hydra.launcher.partition=cpu"]
     result = subprocess.run(command, cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0, result.stderr[-3000:]
+    # the sweep ran to its end; its exit status is the failed job's (bad input: 2), as every command's multirun
+    assert result.returncode == 2, result.stderr[-3000:]
 
     (script,) = (tmp_path / "sbatch").glob("*.sh")
     lines = script.read_text().splitlines()
@@ -182,7 +183,7 @@ def test_a_sweep_through_the_slurm_launcher_on_a_stand_in_cluster(tmp_path):
 
     # the same command again (a sweep restarted): a second array, whose GAN job reuses the stored model
     again = subprocess.run(command, cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=600)
-    assert again.returncode == 0, again.stderr[-3000:]
+    assert again.returncode == 2, again.stderr[-3000:]
     assert len(list((tmp_path / "sbatch").glob("*.sh"))) == 2
     gan = json.loads((jobs[0] / "metrics.json").read_text())
     assert gan["status"] == "ok" and gan["checkpoint_source"].startswith("reused")

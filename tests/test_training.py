@@ -237,7 +237,9 @@ def test_a_failing_multirun_job_is_recorded_and_the_sweep_goes_on(tmp_path, shar
             f"paths.cache_dir={shared_cache}",
         ]
     )
-    assert result.returncode == 0, result.stderr[-3000:]
+    # the sweep ran to its end; its exit status is the failed job's (bad input: 2), its one line names it
+    assert result.returncode == 2, result.stderr[-3000:]
+    assert [line for line in result.stderr.splitlines() if line.startswith("train: ") and "max_steps" in line]
     jobs = sorted(tmp_path.glob("multiruns/*/*/*/metrics.json"))
     assert len(jobs) == 2
     failed, ok = (json.loads(p.read_text()) for p in jobs)
