@@ -117,6 +117,9 @@ def test_multirun_sweep_over_noise_chunk_length(tmp_path, shared_cache):
     assert [run["row"] for run in runs] == ["Proposed (F=20)**", "Proposed (F=30)**"]
     assert all(run["status"] in ("ok", "failed") for run in runs)
     assert runs[1]["trained_in"] == runs[0]["trained_in"]  # one trained model, evaluated twice
+    # Lightning's records reach the run log through Hydra's handlers, once (it trained in the first job)
+    log = (metrics[0].parent / "train.log").read_text()
+    assert log.count("GPU available: False") == 1, log[-2000:]
 
 
 @pytest.mark.slow

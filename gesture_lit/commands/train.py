@@ -67,10 +67,11 @@ def one_line(error: BaseException) -> str:
 
 def train_job(cfg: DictConfig) -> list[Path]:
     """One training run (a sweep runs one per combination); returns [its metrics.json]."""
-    # Lightning installs its own console handlers; let its records go through Hydra's (console + run log)
-    # once instead of twice.
+    # Lightning, imported before Hydra set up logging, installed its own console handler and stopped its
+    # records from propagating; let them go through Hydra's handlers (console + the run's train.log) instead.
     for name in ("lightning", "lightning.pytorch", "lightning.fabric"):
         logging.getLogger(name).handlers.clear()
+        logging.getLogger(name).propagate = True
     output_dir = Path(cfg.paths.output_dir)
     try:
         train(cfg)
