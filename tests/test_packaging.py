@@ -79,3 +79,22 @@ def test_the_launchers_extra_provides_the_launchers_the_readme_uses():
         "hydra-joblib-launcher",
         "hydra-submitit-launcher",
     }
+
+
+def test_every_python_m_command_the_docs_give_is_a_command_module_with_main():
+    """`python -m gesture_lit.<module>` in the README and docs/ names a module of `gesture_lit.commands` that
+    exists and has `main` (the entry points live in one wing; an old path left in a page would fail a user)."""
+    import importlib
+    import re
+
+    pages = [
+        REPO_ROOT / "README.md",
+        *sorted((REPO_ROOT / "docs").rglob("*.md")),
+        REPO_ROOT / "sweeps" / "README.md",
+    ]
+    named = {m for page in pages for m in re.findall(r"python -m (gesture_lit(?:\.\w+)+)", page.read_text())}
+    named.discard("gesture_lit.commands")  # `python -m gesture_lit.commands.<name>`, the pattern itself
+    assert "gesture_lit.commands.score" in named  # the pattern reads the pages
+    for module in sorted(named):
+        assert module.startswith("gesture_lit.commands."), f"{module}: not in gesture_lit/commands/"
+        assert callable(getattr(importlib.import_module(module), "main", None)), module
