@@ -22,7 +22,6 @@ from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
 
 from gesture_lit.commands.runner import command_app, run_app
-from gesture_lit.workflows.training import record_failure, train
 
 # OSError numbers that say what is wrong with where the run writes, not a bug: a full disk, a file-size limit
 # (ulimit -f), a quota, a read-only or forbidden folder, a path through a file.
@@ -67,6 +66,10 @@ def one_line(error: BaseException) -> str:
 
 def train_job(cfg: DictConfig) -> list[Path]:
     """One training run (a sweep runs one per combination); returns [its metrics.json]."""
+    # Imported here, not at the top: torch and Lightning take seconds to import, which `--help`, `--cfg` and a
+    # config Hydra refuses should not wait for (1 s instead of 8 on this project's machine).
+    from gesture_lit.workflows.training import record_failure, train
+
     # Lightning, imported before Hydra set up logging, installed its own console handler and stopped its
     # records from propagating; let them go through Hydra's handlers (console + the run's train.log) instead.
     for name in ("lightning", "lightning.pytorch", "lightning.fabric"):
