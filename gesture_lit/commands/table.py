@@ -14,6 +14,7 @@ from gesture_lit.commands.runner import command_app, run_app
 from gesture_lit.workflows.table import (
     collect_jobs,
     format_markdown,
+    split_name,
     table_rows,
     write_table,
 )
@@ -39,7 +40,7 @@ def table_command(cfg) -> list[Path]:
     if not jobs:
         where = ", ".join(str(d) for d in folders)
         raise TableError(f"no job folder (a folder holding .hydra/overrides.yaml) under {where}")
-    splits = {str(j.metrics.get("split", "test")) for j in jobs if isinstance(j.metrics, dict)}
+    splits = {split_name(j.metrics) for j in jobs if isinstance(j.metrics, dict)}
     if len(splits) > 1:
         raise TableError(
             f"the jobs were scored on different splits ({', '.join(sorted(splits))}): one table each"

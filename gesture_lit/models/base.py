@@ -87,9 +87,14 @@ class GestureModule(L.LightningModule):
     def data_arguments(cls, hparams, data) -> dict:
         """The constructor arguments the model built with `hparams` (its config's `model` section) takes from
         the data, `data` being the set-up `GestureDataModule` (`gesture_lit.workflows.training.build_model`
-        passes them beside the config's): the sizes of its speech input and of a pose. A model that needs more
-        of the data (skeleton or pose statistics, another speech feature) extends this."""
-        return {"speech_dim": data.speech_dim, "pose_dim": data.pose_dim}
+        passes them beside the config's): the sizes of its speech input and of a pose, and, for a model with
+        `skeleton_output` (the skeleton-keeping output layer, `networks.SkeletonPose`), the skeleton statistics
+        it is built from. A model that needs more of the data (pose statistics, another speech feature)
+        extends this."""
+        arguments = {"speech_dim": data.speech_dim, "pose_dim": data.pose_dim}
+        if hparams.get("skeleton_output"):
+            arguments["skeleton"] = data.skeleton_statistics()
+        return arguments
 
     @classmethod
     def batches_per_iteration_of(cls, hparams) -> int:

@@ -138,14 +138,6 @@ class DiffusionModule(GestureModule):
     row = DIFFUSION_ROW
 
     @classmethod
-    def data_arguments(cls, hparams, data) -> dict:
-        """The sizes, and the statistics of the skeleton output layer where `skeleton_output`."""
-        arguments = super().data_arguments(hparams, data)
-        if hparams.get("skeleton_output"):
-            arguments["skeleton"] = data.skeleton_statistics()
-        return arguments
-
-    @classmethod
     def batches_per_iteration_of(cls, hparams) -> int:
         """One fresh random batch for each denoising step of an iteration."""
         return int(hparams.get("denoising_steps_per_iteration", DENOISING_STEPS_PER_ITERATION))

@@ -153,11 +153,9 @@ class GanModule(GestureModule):
 
     @classmethod
     def data_arguments(cls, hparams, data) -> dict:
-        """The sizes, and the statistics the skeleton output layer (`skeleton_output`) and the standardising or
-        velocity-seeing D (`discriminator_standardize`, `discriminator_velocity`) are built from."""
+        """The base's, and the pose statistics the standardising or velocity-seeing D
+        (`discriminator_standardize`, `discriminator_velocity`) is built from."""
         arguments = super().data_arguments(hparams, data)
-        if hparams.get("skeleton_output"):
-            arguments["skeleton"] = data.skeleton_statistics()
         if hparams.get("discriminator_standardize") or hparams.get("discriminator_velocity"):
             arguments["pose_statistics"] = data.pose_statistics()
         return arguments

@@ -36,6 +36,7 @@ from gesture_lit.workflows.curves import PANELS, learning_curve_figure, read_sca
 from gesture_lit.workflows.inference import generate_samples, speech_batch
 from gesture_lit.workflows.render import parse_size, render_still, render_video, video_writer_available
 from gesture_lit.workflows.store import reused_store_checkpoint
+from gesture_lit.workflows.table import scored_split
 
 
 class ReportError(ValueError):
@@ -82,7 +83,7 @@ def _value(record, keys: tuple):
 def metrics_rows(metrics: dict) -> list[tuple[str, dict]]:
     """(row name, scored split) of the model and of each reference the run scored."""
     rows = []
-    scored = metrics.get(str(metrics.get("split", "test")))
+    scored = scored_split(metrics)
     if isinstance(scored, dict):
         rows.append((f"this run: {metrics.get('row', 'model')}", scored))
     if isinstance(metrics.get("ground_truth"), dict):

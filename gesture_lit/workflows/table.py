@@ -81,11 +81,15 @@ def paired_measures() -> dict[str, tuple[tuple[str, ...], bool]]:
     }
 
 
+def split_name(metrics: dict | None) -> str:
+    """The split a job was scored on: metrics.json's "split" (`eval.split`); runs that do not say were scored
+    on test."""
+    return str((metrics or {}).get("split", "test"))
+
+
 def scored_split(metrics: dict | None):
-    """A job's scores of the split it was scored on: metrics.json's "split" names it (`eval.split`; runs that
-    do not say were scored on test)."""
-    metrics = metrics or {}
-    return metrics.get(str(metrics.get("split", "test")))
+    """A job's scores of the split it was scored on (`split_name`), None where it has none."""
+    return (metrics or {}).get(split_name(metrics))
 
 
 # "Paired differences": (row, the row it is compared with). Each difference is row - other, per training seed.
@@ -167,7 +171,7 @@ def read_job(folder: Path) -> JobResult:
     else:
         test = scored_split(metrics)
         if not isinstance(test, dict) or not all(_is_number(test.get(k)) for k in ("kde_mean", "kde_se")):
-            split = metrics.get("split", "test")
+            split = split_name(metrics)
             status, reason = (
                 "missing",
                 f"{path}: status ok but no numeric {split}.kde_mean and {split}.kde_se",
@@ -504,9 +508,7 @@ def split_facts(jobs: list[JobResult]) -> str:
         {(t.get("n_sequences"), t.get("n_frames")) for t in tests if _is_number(t.get("n_frames"))}
     )
     if sizes:
-        splits = sorted(
-            {str((j.metrics or {}).get("split", "test")) for j in jobs if _scored_test(j.metrics)}
-        )
+        splits = sorted({split_name(j.metrics) for j in jobs if _scored_test(j.metrics)})
         facts.append(
             f"{' and '.join(splits).capitalize()} split: "
             + "; ".join(f"{n} utterances, {m:,} frames" for n, m in sizes)

@@ -40,7 +40,7 @@ from gesture_lit.workflows.checkpoint import carry_checkpoints, read_checkpoint
 from gesture_lit.workflows.render import frame_strip
 from gesture_lit.workflows.report import write_report
 from gesture_lit.workflows.store import fit_or_reuse, signature_settings
-from gesture_lit.workflows.table import RUN_FILE
+from gesture_lit.workflows.table import RUN_FILE, scored_split
 
 log = logging.getLogger(__name__)
 
@@ -159,7 +159,7 @@ def diagnose(metrics: dict, train_stats: dict, is_generative: bool, collapse_fra
     problems = []
     if not is_generative:
         return problems
-    test = metrics[metrics.get("split", "test")]
+    test = scored_split(metrics)
     if test["noise_spread"] < collapse_fraction * test["real_spread"]:
         problems.append(
             f"mode collapse: samples with different noise differ by {test['noise_spread']:.4g} per value, "
@@ -546,7 +546,7 @@ def final_metrics(metrics: dict) -> dict:
     """The run's headline numbers for TensorBoard's HParams tab (tag -> float): test KDE (mean, standard
     error), the ground truth's, noise and real spread (scaled units), bone-length error (cm), the speed
     histograms' Hellinger distance, the mode coverage gap, FGD, beat consistency and the timing score; the ones a run lacks are left out."""
-    test = metrics[metrics.get("split", "test")]
+    test = scored_split(metrics)
     motion = test.get("motion", {})
     values = {
         "hparam/test_kde": test.get("kde_mean"),
@@ -623,7 +623,7 @@ def _flatten(tree: dict, prefix: str = "") -> dict:
 
 
 def _report(metrics: dict, output_dir: Path) -> None:
-    test = metrics[metrics.get("split", "test")]
+    test = scored_split(metrics)
     lines = [
         f"run folder: {output_dir}",
         f"  metrics:      {output_dir / 'metrics.json'}",
