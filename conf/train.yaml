@@ -82,6 +82,14 @@ gan:
   # frame; gesture_lit/models/networks.py Discriminator.pose_view). false (paper): D sees poses only, and judges
   # which poses occur but not how fast they are reached (docs/experiments/2026-12-21-quick-preset-eighth-round.md).
   discriminator_velocity: false
+  # D also scores windows of these many frames at 20 fps, each window's frames one input row of a bi-LSTM of its
+  # own (gesture_lit/models/networks.py WindowedDiscriminator): a stroke and the accent under it are one input
+  # there. [] (paper): D scores frames only. D's and G's losses average the time scales.
+  discriminator_windows: []
+  # Feature matching (Salimans et al. 2016): G's loss adds this weight x the mean squared difference between
+  # the mean D features (D's LSTM output) over real frames and over generated frames. 0 (paper): G learns from
+  # D's verdict alone, which says little once D is sure.
+  feature_matching_weight: 0.0
   # Both learning rates over the run: constant (paper) or cosine (from lr and lr_generator at the first
   # iteration to 0 at the last, trainer.max_steps; gesture_lit/models/gan.py learning_rate_factor). Tried in the
   # quick preset and not kept: docs/experiments/2026-12-17-quick-preset-sixth-round.md.

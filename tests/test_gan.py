@@ -366,3 +366,70 @@ def test_validation_draws_the_training_noise_whatever_the_evaluation_noise():
     trained_variating = tiny_gan(train_noise="variating", eval_noise="repeat", F=2, p_repeat=0.0)
     noise = trained_variating.validation_noise_for(batch, torch.Generator().manual_seed(0))
     assert noise.shape == (2, 8, 3) and not torch.equal(noise[0, 0], noise[0, 2])
+
+
+def test_a_windowed_discriminator_scores_frames_and_windows_of_frames():
+    from gesture_lit.models.gan import adversarial_loss
+    from gesture_lit.models.networks import to_windows
+
+    torch.manual_seed(0)
+    model = tiny_gan(discriminator_windows=[4])
+    batch = random_batch(3)  # 12 frames; lengths 12 and two of 4..12
+    scored = model.discriminator.scores(batch["motion"], batch["speech"], batch["lengths"])
+    (frame_logits, frame_mask), (window_logits, window_mask) = scored
+    assert frame_logits.shape == (3, 12) and window_logits.shape == (3, 3)
+    assert window_mask.sum(1).tolist() == (batch["lengths"] // 4).clamp(min=1).tolist()
+    # a window's input row is its 4 frames side by side; the frame scale is D's forward, as without windows
+    rows = to_windows(batch["motion"], 4)
+    torch.testing.assert_close(rows[:, 1, 9:18], batch["motion"][:, 5])
+    assert torch.equal(frame_logits, model.discriminator(batch["motion"], batch["speech"], batch["lengths"]))
+    # the losses average the scales
+    torch.testing.assert_close(
+        adversarial_loss(scored, real=True),
+        (adversarial_loss(scored[:1], real=True) + adversarial_loss(scored[1:], real=True)) / 2,
+    )
+    # frames reordered within each window: the frame scale's first frame does not change its input, the
+    # window's row does
+    swapped = batch["motion"].clone()
+    swapped[:, [0, 1]] = swapped[:, [1, 0]]
+    assert not torch.equal(to_windows(swapped, 4)[:, 0], rows[:, 0])
+    # the unrolled steps are discarded in the window heads too, and it trains
+    snapshots = record_discriminator(model)
+    fit_iterations(model, 1)
+    assert any("window_heads" in key for key in snapshots["at_g_step"])
+    assert same_state(model.discriminator.state_dict(), snapshots["after_d_steps"][0])
+    with pytest.raises(ValueError, match="discriminator_windows"):
+        tiny_gan(discriminator_windows=[1])
+
+
+def test_feature_matching_pulls_the_generated_mean_features_to_the_real_ones():
+    from gesture_lit.models.gan import feature_matching_distance
+
+    real = torch.zeros(2, 3, 4)
+    fake = torch.ones(2, 3, 4)
+    mask = torch.tensor([[True, True, False], [True, False, False]])
+    fake[0, 2] = 100.0  # a padded frame counts for nothing
+    assert feature_matching_distance(real, fake, mask).item() == pytest.approx(1.0)
+    assert feature_matching_distance(fake, fake, mask).item() == 0.0
+
+    # D fixed (learning rate 0): G trained mostly by feature matching brings its mean features to the real ones'
+    distances = {}
+    for weight in (0.0, 50.0):
+        torch.manual_seed(0)
+        model = tiny_gan(
+            feature_matching_weight=weight, unroll_steps=0, lr_discriminator=0.0, lr_generator=3e-2
+        )
+        fit_iterations(model, 40)
+        batch = random_batch(4)  # the batch it was trained on
+        mask = batch["lengths"].unsqueeze(1) > torch.arange(batch["motion"].shape[1])
+        with torch.no_grad():
+            fake = model.generator(batch["speech"], torch.randn(4, 3), batch["lengths"])
+            d = model.discriminator
+            distances[weight] = feature_matching_distance(
+                d.features(batch["motion"], batch["speech"], batch["lengths"]),
+                d.features(fake, batch["speech"], batch["lengths"]),
+                mask,
+            ).item()
+    assert distances[50.0] < 0.5 * distances[0.0]
+    with pytest.raises(ValueError, match="feature_matching_weight"):
+        tiny_gan(feature_matching_weight=-1.0)

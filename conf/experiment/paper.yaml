@@ -18,6 +18,8 @@ gan:
   variety_weight: 0.0
   discriminator_standardize: false  # D sees the poses as G makes them
   discriminator_velocity: false     # D sees poses, not their frame-to-frame change
+  discriminator_windows: []         # D scores frames only
+  feature_matching_weight: 0.0      # G learns from D's verdict alone
 data:
   batch_size: 32
   train_crop_frames: null # whole sequences

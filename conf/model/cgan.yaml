@@ -28,6 +28,8 @@ model:
   variety_window: ${gan.variety_window}          # the closest sample per window of frames (conf/train.yaml gan)
   discriminator_standardize: ${gan.discriminator_standardize}  # D sees each pose dimension standardised (conf/train.yaml gan)
   discriminator_velocity: ${gan.discriminator_velocity}  # D sees each frame's change too (conf/train.yaml gan)
+  discriminator_windows: ${gan.discriminator_windows}  # D also scores windows of frames (conf/train.yaml gan)
+  feature_matching_weight: ${gan.feature_matching_weight}  # G matches D's mean features (conf/train.yaml gan)
   figure_every: 1                  # log a wrist-height figure every N validations
   validation_seed: 1234            # fixed noise for dev-set validation
   lr_schedule: ${gan.lr_schedule}  # learning-rate schedule of both networks (conf/train.yaml gan)

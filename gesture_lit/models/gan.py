@@ -26,7 +26,13 @@ Options that are not in the paper (off in `experiment=paper`):
   (the paper keeps them constant);
 - `discriminator_standardize`: D standardises each pose dimension before scoring;
 - `discriminator_velocity`: D also sees each frame's change from the previous frame, standardised
-  (`networks.Discriminator.pose_view`): how the poses move, not only which poses occur.
+  (`networks.Discriminator.pose_view`): how the poses move, not only which poses occur;
+- `discriminator_windows`: D also scores windows of these many frames, each window one input row of its own
+  bidirectional LSTM (`networks.WindowedDiscriminator`); D's and G's adversarial losses are the mean over the
+  time scales of each scale's per-frame (per-window) loss;
+- `feature_matching_weight`: G's loss adds weight x the mean squared difference between the mean over real
+  frames and the mean over generated frames of D's LSTM features (Salimans et al., "Improved techniques for
+  training GANs", NeurIPS 2016): a signal that does not vanish where D is sure of itself.
 
 `unroll_style` says what happens to the unrolled steps:
 - "paper": as above (Algorithm 1): fresh batches and noise, D's parameters and optimizer state restored.
@@ -57,7 +63,7 @@ import torch.nn.functional as F
 from gesture_lit.data.batches import length_mask, masked_mean, split_batch
 from gesture_lit.eval.rows import row_name
 from gesture_lit.models.base import GestureModule, update_moving_average
-from gesture_lit.models.networks import Discriminator, Generator
+from gesture_lit.models.networks import Discriminator, Generator, WindowedDiscriminator
 from gesture_lit.models.noise import make_noise
 
 UNROLL_STYLES = ("paper", "official", "same_batch", "kept")
@@ -85,6 +91,31 @@ def closest_sample_error(errors: torch.Tensor, mask: torch.Tensor, window: int |
     frames = F.pad(weights, (0, pad)).unflatten(-1, (-1, window)).sum(-1)  # (B, W)
     closest = (errors / frames.clamp(min=1)).min(dim=0).values  # (B, W)
     return (closest * frames).sum(-1) / frames.sum(-1).clamp(min=1)
+
+
+def adversarial_loss(scored: list, real: bool) -> torch.Tensor:
+    """The binary cross-entropy of D's logits against real (1) or fake (0), the mean over real frames (windows)
+    of each time scale, averaged over the scales. scored: [(logits (B, T_s), mask (B, T_s))], as
+    `networks.Discriminator.scores` gives."""
+    losses = [
+        masked_mean(
+            F.binary_cross_entropy_with_logits(
+                logits, torch.ones_like(logits) if real else torch.zeros_like(logits), reduction="none"
+            ),
+            mask,
+        )
+        for logits, mask in scored
+    ]
+    return losses[0] if len(losses) == 1 else torch.stack(losses).mean()
+
+
+def feature_matching_distance(real: torch.Tensor, fake: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """Feature matching's distance (Salimans et al. 2016): the mean over feature dimensions of the squared
+    difference between the mean real and the mean generated feature vector, each mean over the real frames of
+    the batch. real, fake: (B, T, C) D features; mask: (B, T), true on real frames. Returns a scalar."""
+    weights = mask.unsqueeze(-1).to(fake.dtype)
+    frames = weights.sum().clamp(min=1)
+    return (((real * weights).sum((0, 1)) - (fake * weights).sum((0, 1))) / frames).pow(2).mean()
 
 
 class GanModule(GestureModule):
@@ -126,6 +157,10 @@ class GanModule(GestureModule):
             needs `pose_statistics` (`GestureDataModule.pose_statistics`, set by the training script).
         discriminator_velocity: D also sees each frame's change from the previous one over its training std
             (`pose_statistics["velocity_std"]`).
+        discriminator_windows: None or [] (paper: D scores frames) or window lengths in frames (each >= 2):
+            D also scores every window of that many frames (`networks.WindowedDiscriminator`).
+        feature_matching_weight: weight of feature matching in G's loss (0 in the paper): the mean squared
+            difference of the real and generated frames' mean D features (`networks.Discriminator.features`).
         figure_every, validation_seed: see `GestureModule`.
     """
 
@@ -188,6 +223,8 @@ class GanModule(GestureModule):
         discriminator_standardize: bool = False,
         discriminator_velocity: bool = False,
         pose_statistics: dict | None = None,
+        discriminator_windows: list[int] | None = None,
+        feature_matching_weight: float = 0.0,
         lr_schedule: str = "constant",
         lr_schedule_iterations: int | None = None,
         figure_every: int = 1,
@@ -217,6 +254,12 @@ class GanModule(GestureModule):
                 "model.discriminator_velocity needs the data's pose statistics with their velocity_std "
                 "(pose_statistics=...)"
             )
+        if not feature_matching_weight >= 0.0:
+            raise ValueError(f"model.feature_matching_weight must be >= 0, got {feature_matching_weight}")
+        if discriminator_windows and any(int(w) < 2 for w in discriminator_windows):
+            raise ValueError(
+                f"model.discriminator_windows must be window lengths of >= 2 frames, got {list(discriminator_windows)}"
+            )
         if lr_schedule not in LR_SCHEDULES:
             raise ValueError(f"model.lr_schedule must be one of {LR_SCHEDULES}, got {lr_schedule!r}")
         if lr_schedule != "constant" and not (lr_schedule_iterations or 0) >= 1:
@@ -226,6 +269,8 @@ class GanModule(GestureModule):
         if ema_decay is not None and not 0.0 < ema_decay < 1.0:
             raise ValueError(f"model.ema_decay must be null or in (0, 1), got {ema_decay}")
         betas = tuple(float(b) for b in betas)  # plain floats, so checkpoints load with weights_only=True
+        # plain ints (a ListConfig would not load with weights_only=True); [] is the paper's frame D
+        discriminator_windows = [int(w) for w in discriminator_windows] if discriminator_windows else None
         self.save_hyperparameters()
         self.automatic_optimization = False
         self.generator = Generator(
@@ -242,14 +287,19 @@ class GanModule(GestureModule):
         if ema_decay:
             self.generator_ema = copy.deepcopy(self.generator).requires_grad_(False)
             self.register_buffer("ema_updates", torch.zeros((), dtype=torch.long))
-        self.discriminator = Discriminator(
-            pose_dim,
-            speech_dim,
-            embed_dim,
-            hidden_size,
-            num_layers,
-            pose_statistics=pose_statistics if discriminator_standardize else None,
-            velocity_std=pose_statistics["velocity_std"] if discriminator_velocity else None,
+        d_inputs = {
+            "pose_dim": pose_dim,
+            "speech_dim": speech_dim,
+            "embed_dim": embed_dim,
+            "hidden_size": hidden_size,
+            "num_layers": num_layers,
+            "pose_statistics": pose_statistics if discriminator_standardize else None,
+            "velocity_std": pose_statistics["velocity_std"] if discriminator_velocity else None,
+        }
+        self.discriminator = (
+            WindowedDiscriminator(discriminator_windows, **d_inputs)
+            if discriminator_windows
+            else Discriminator(**d_inputs)
         )
         self.steps_per_iteration = unroll_steps + 2
         self.batches_per_iteration = self.batches_per_iteration_of(
@@ -372,16 +422,17 @@ class GanModule(GestureModule):
         if fake is None:
             with torch.no_grad():
                 fake = self._fake(batch)
-        mask = length_mask(batch["lengths"], batch["motion"].shape[1])
-        real_logits, fake_logits = self._score_real_and_fake(batch, fake).chunk(2)
-        loss_real = masked_mean(
-            F.binary_cross_entropy_with_logits(real_logits, torch.ones_like(real_logits), reduction="none"),
-            mask,
+        scored = self.discriminator.scores(
+            torch.cat([batch["motion"], fake]), batch["speech"].repeat(2, 1, 1), batch["lengths"].repeat(2)
         )
-        loss_fake = masked_mean(
-            F.binary_cross_entropy_with_logits(fake_logits, torch.zeros_like(fake_logits), reduction="none"),
-            mask,
-        )
+        real_scored = [(logits.chunk(2)[0], mask.chunk(2)[0]) for logits, mask in scored]
+        fake_scored = [(logits.chunk(2)[1], mask.chunk(2)[1]) for logits, mask in scored]
+        loss_real = adversarial_loss(real_scored, real=True)
+        loss_fake = adversarial_loss(fake_scored, real=False)
+        (real_logits, mask), (fake_logits, _) = (
+            real_scored[0],
+            fake_scored[0],
+        )  # the frames' scale: D(x), D(G(z))
         opt_d.zero_grad()
         self.manual_backward(loss_real + loss_fake)
         grad_norm = self.grad_norm(self.discriminator.parameters())
@@ -408,12 +459,20 @@ class GanModule(GestureModule):
         }
         noise = self.noise_for(many, kind=hp.train_noise).to(self.device)
         fakes = self.generator(many["speech"], noise, many["lengths"]).unflatten(0, (n_samples, -1))
-        fake_logits = self.discriminator(fakes[0], batch["speech"], batch["lengths"])
-        loss = masked_mean(
-            F.binary_cross_entropy_with_logits(fake_logits, torch.ones_like(fake_logits), reduction="none"),
-            mask,
+        loss = adversarial_loss(
+            self.discriminator.scores(fakes[0], batch["speech"], batch["lengths"]), real=True
         )
         stats = {"g_loss": loss.detach()}
+        if hp.feature_matching_weight:
+            # Feature matching (Salimans et al. 2016): the generated frames' mean D features to the real ones'.
+            with torch.no_grad():
+                real_features = self.discriminator.features(
+                    batch["motion"], batch["speech"], batch["lengths"]
+                )
+            fake_features = self.discriminator.features(fakes[0], batch["speech"], batch["lengths"])
+            matching = feature_matching_distance(real_features, fake_features, mask)
+            loss = loss + hp.feature_matching_weight * matching
+            stats["feature_matching"] = matching.detach()
         if hp.mode_seeking_weight:
             # Mode seeking (Mao et al. 2019): distance between two fakes for the same speech per distance between
             # their noise; the loss 1 / (ratio + eps) pushes hardest where G ignores z and fades as samples spread.
@@ -488,7 +547,7 @@ class GanModule(GestureModule):
             "train/grad_norm_d": stats["grad_norm_d"],
             "train/grad_norm_g": g_stats["grad_norm_g"],
         }
-        for key in ("mode_seeking_ratio", "variety_error"):
+        for key in ("mode_seeking_ratio", "variety_error", "feature_matching"):
             if key in g_stats:
                 logged[f"train/{key}"] = g_stats[key]
         # epoch means for the run's verdict (training.final_train_stats reads train/*_epoch); TensorBoard gets

@@ -4,6 +4,7 @@ Both networks work frame by frame on variable-length batches at 20 fps:
 
     Generator:      speech (B, T, 6) + noise z  ->  upper-body pose (B, T, 33)
     Discriminator:  pose (B, T, 33) + speech (B, T, 6)  ->  one real/fake logit per frame (B, T)
+    WindowedDiscriminator (not in the paper): the same, plus logits per window of w frames (B, T // w)
 
 Each input stream goes through its own linear layer + leaky ReLU to `embed_dim`, the embeddings are
 concatenated and read by a bidirectional LSTM whose backward direction reads each sequence reversed within
@@ -285,9 +286,86 @@ class Discriminator(nn.Module):
         batch_size, max_len, _ = pose.shape
         lengths_cpu = check_lengths(lengths, batch_size, max_len)
 
-        p = F.leaky_relu(self.pose_embed(self.pose_view(pose)), LEAKY_SLOPE)
-        s = F.leaky_relu(self.speech_embed(speech), LEAKY_SLOPE)
-        h = self.bilstm(torch.cat([p, s], dim=-1), lengths_cpu)
-        logits = self.to_logit(h).squeeze(-1)
+        logits = self.to_logit(self.features(pose, speech, lengths_cpu)).squeeze(-1)
         mask = length_mask(lengths_cpu.to(logits.device), max_len)
         return logits * mask.to(logits.dtype)
+
+    def features(self, pose: torch.Tensor, speech: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+        """The LSTM's output before the logit layer, (B, T, 2 hidden_size): what feature matching compares
+        (inputs as `forward`'s, checked there)."""
+        p = F.leaky_relu(self.pose_embed(self.pose_view(pose)), LEAKY_SLOPE)
+        s = F.leaky_relu(self.speech_embed(speech), LEAKY_SLOPE)
+        return self.bilstm(torch.cat([p, s], dim=-1), lengths.cpu())
+
+    def scores(self, pose: torch.Tensor, speech: torch.Tensor, lengths: torch.Tensor) -> list:
+        """[(logits (B, T), mask (B, T))]: the one time scale this D scores (`WindowedDiscriminator` has more)."""
+        logits = self(pose, speech, lengths)
+        return [(logits, length_mask(lengths.to(logits.device), pose.shape[1]))]
+
+
+def to_windows(x: torch.Tensor, window: int) -> torch.Tensor:
+    """(B, T, C) frames -> (B, ceil(T / window), window * C): each row the `window` consecutive frames it
+    covers side by side, the last one zero-padded."""
+    pad = (-x.shape[1]) % window
+    return F.pad(x, (0, 0, 0, pad)).unflatten(1, (-1, window)).flatten(2)
+
+
+class WindowedDiscriminator(nn.Module):
+    """The frame discriminator plus one per window length: (pose, speech) -> logits at several time scales.
+
+    A window discriminator of length w sees each w consecutive frames of pose and speech as one input row,
+    (B, T // w, w * pose_dim) and (B, T // w, w * speech_dim) (a sequence's last partial window dropped, at
+    least one kept), and scores every window with its own bidirectional LSTM of the same sizes: a stroke's
+    shape and the accent under it are one input there, where the frame discriminator has to assemble them over
+    time steps. Not in the paper (`gan.discriminator_windows`). The window discriminators standardise as the
+    frame one does and see no frame-to-frame change (the frames of a window show it).
+    """
+
+    def __init__(
+        self,
+        windows: list[int],
+        pose_dim: int = 33,
+        speech_dim: int = 6,
+        embed_dim: int = 64,
+        hidden_size: int = 128,
+        num_layers: int = 2,
+        pose_statistics: dict | None = None,
+        velocity_std: list[float] | None = None,
+    ):
+        super().__init__()
+        if not windows or any(int(w) < 2 for w in windows):
+            raise ValueError(f"networks.py: every window length must be >= 2 frames, got {list(windows)}")
+        self.windows = [int(w) for w in windows]
+        self.frame = Discriminator(
+            pose_dim, speech_dim, embed_dim, hidden_size, num_layers, 0.0, pose_statistics, velocity_std
+        )
+        self.window_heads = nn.ModuleList(
+            Discriminator(
+                w * pose_dim,
+                w * speech_dim,
+                embed_dim,
+                hidden_size,
+                num_layers,
+                0.0,
+                None
+                if pose_statistics is None
+                else {k: list(pose_statistics[k]) * w for k in ("mean", "std")},
+            )
+            for w in self.windows
+        )
+
+    def forward(self, pose: torch.Tensor, speech: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+        """The frame discriminator's logits (B, T), as `Discriminator.forward`."""
+        return self.frame(pose, speech, lengths)
+
+    def features(self, pose: torch.Tensor, speech: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+        """The frame discriminator's features (B, T, 2 hidden_size)."""
+        return self.frame.features(pose, speech, lengths)
+
+    def scores(self, pose: torch.Tensor, speech: torch.Tensor, lengths: torch.Tensor) -> list:
+        """[(logits, mask)] for the frames, then each window length: (B, T) and (B, ceil(T / w))."""
+        scored = self.frame.scores(pose, speech, lengths)
+        for w, head in zip(self.windows, self.window_heads):
+            window_lengths = (lengths.cpu() // w).clamp(min=1)
+            scored.extend(head.scores(to_windows(pose, w), to_windows(speech, w), window_lengths))
+        return scored

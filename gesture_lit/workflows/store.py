@@ -82,6 +82,8 @@ MODEL_KEYS_ADDED_LATER = {
     "lr_schedule": ("constant", ("lr_schedule_iterations",)),
     "variety_window": (None, ()),
     "discriminator_velocity": (False, ()),
+    "discriminator_windows": ([], ()),
+    "feature_matching_weight": (0.0, ()),
 }
 
 
