@@ -48,6 +48,10 @@ net:
   # ranges), positions follow by forward kinematics (gesture_lit/models/networks.py SkeletonPose). The paper
   # (false) outputs 33 free coordinates, whose bones stretch and whose spine wanders.
   skeleton_output: false
+  # Frames of speech each frame is read with by the GANs' G and D (odd): 1 (paper) is a per-frame Linear; 9
+  # reads 0.2 s either side through a temporal convolution (gesture_lit/models/networks.py speech_embedding), so an
+  # accent is one input instead of a bump the LSTM has to find over time steps.
+  speech_context_frames: 1
 
 # Shared GAN optimisation settings (experiment presets set them; cgan ignores unroll_steps).
 gan:

@@ -1,7 +1,9 @@
 """experiment=paper is exactly the paper's model: every option that is not in the paper is off there; the data
 group offers only real corpora, each on the shared base."""
 
+import pytest
 from conftest import compose_config
+from omegaconf import open_dict
 
 
 def test_paper_preset_turns_every_deviation_off(tmp_path):
@@ -159,3 +161,27 @@ def test_a_setting_of_another_model_does_not_change_a_models_training_signature(
     assert signature(baseline, "baseline.lr_autoencoder=0.5") != signature(baseline)
     assert signature(gan, "gan.lr=0.5") != signature(gan)
     assert signature(gan, "net.hidden_size=8") != signature(gan)
+
+
+@pytest.mark.parametrize(
+    "key, override",
+    [
+        ("discriminator_windows", "gan.discriminator_windows=[5,20]"),
+        ("feature_matching_weight", "gan.feature_matching_weight=10"),
+        ("speech_context_frames", "net.speech_context_frames=9"),
+    ],
+)
+def test_a_later_gan_option_reaches_the_model_and_off_keeps_the_old_signature(key, override, tmp_path):
+    from gesture_lit.workflows.store import training_signature
+
+    on = compose_config([override], tmp_path, tmp_path / "cache")
+    off = compose_config([], tmp_path, tmp_path / "cache")
+    assert on.model[key] != off.model[key]
+    assert training_signature(on) != training_signature(off)
+    # off trains what the code trained before the option existed: the signature is that one
+    before = compose_config([], tmp_path, tmp_path / "cache")
+    with open_dict(before):
+        del before.model[key]
+    assert training_signature(before) == training_signature(off)
+    paper = compose_config(["experiment=paper"], tmp_path, tmp_path / "cache")
+    assert paper.model[key] == off.model[key]  # off in the paper preset

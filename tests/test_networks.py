@@ -242,3 +242,26 @@ def test_plan_buckets_splits_only_where_padding_costs_more_than_a_call():
     assert plan_buckets((600,) * 8 + (590,) * 8 + (200,) * 3, 650) == (16, 3)  # a short last unit
     assert plan_buckets((5, 4, 3), 0, unit=1) == (1, 1, 1)
     assert plan_buckets(tuple(range(600, 200, -10)), 0) == (8,) * 5
+
+
+def test_speech_read_with_context_sees_its_neighbours_only_and_keeps_padding_invariance():
+    torch.manual_seed(0)
+    gen = Generator(SPEECH, NOISE, POSE, EMBED, HIDDEN, 1, speech_context_frames=5).eval()
+    disc = Discriminator(POSE, SPEECH, EMBED, HIDDEN, 1, speech_context_frames=5).eval()
+    speech = torch.zeros(1, 12, SPEECH)
+    speech[0, 6] = 1.0  # one accent-like bump
+    embedded = gen.speech_embed(speech) - gen.speech_embed(torch.zeros_like(speech))
+    moved = embedded.abs().sum(-1)[0] > 0
+    assert moved.tolist() == [t in range(4, 9) for t in range(12)]  # frames 6 +- 2 read it, no others
+    lengths = [3, 8, 12]
+    speech, pose, noise, lengths_t = padded_batch(lengths, seed=5)  # garbage in the padding
+    with torch.no_grad():
+        batch_poses, batch_logits = gen(speech, noise, lengths_t), disc(pose, speech, lengths_t)
+        for i, n in enumerate(lengths):
+            one = torch.tensor([n])
+            alone = gen(speech[i : i + 1, :n], noise[i : i + 1, :n], one)
+            torch.testing.assert_close(batch_poses[i, :n], alone[0], atol=1e-6, rtol=0)
+            alone_logits = disc(pose[i : i + 1, :n], speech[i : i + 1, :n], one)
+            torch.testing.assert_close(batch_logits[i, :n], alone_logits[0], atol=1e-6, rtol=0)
+    with pytest.raises(ValueError, match="odd"):
+        Generator(SPEECH, NOISE, POSE, EMBED, HIDDEN, 1, speech_context_frames=4)

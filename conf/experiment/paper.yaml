@@ -6,6 +6,7 @@ net:
   hidden_size: 128
   num_layers: 2
   skeleton_output: false  # 33 free coordinates
+  speech_context_frames: 1  # speech read frame by frame
 gan:
   lr: 1.0e-4
   lr_generator: 1.0e-4   # G and D alike

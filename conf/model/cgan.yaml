@@ -20,6 +20,7 @@ model:
   eval_noise: ${noise.kind}        # noise kind for validation and generation
   F: ${noise.F}                    # Algorithm 2's chunk length in frames at 20 fps (conf/noise/)
   p_repeat: ${noise.p_repeat}      # Algorithm 2's repeat probability (conf/noise/)
+  speech_context_frames: ${net.speech_context_frames}  # speech read with its context (conf/train.yaml net)
   skeleton_output: ${net.skeleton_output}  # G's skeleton-keeping output layer (conf/train.yaml net)
   ema_decay: ${gan.ema_decay}      # evaluate with a moving average of G's weights (conf/train.yaml gan)
   mode_seeking_weight: ${gan.mode_seeking_weight}  # G pays for ignoring its noise (conf/train.yaml gan)

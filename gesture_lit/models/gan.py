@@ -30,6 +30,8 @@ Options that are not in the paper (off in `experiment=paper`):
 - `discriminator_windows`: D also scores windows of these many frames, each window one input row of its own
   bidirectional LSTM (`networks.WindowedDiscriminator`); D's and G's adversarial losses are the mean over the
   time scales of each scale's per-frame (per-window) loss;
+- `speech_context_frames`: G and D read each frame's speech with the frames around it (a temporal
+  convolution, `networks.speech_embedding`), so an accent is one input, not a bump to be found over time steps;
 - `feature_matching_weight`: G's loss adds weight x the mean squared difference between the mean over real
   frames and the mean over generated frames of D's LSTM features (Salimans et al., "Improved techniques for
   training GANs", NeurIPS 2016): a signal that does not vanish where D is sure of itself.
@@ -161,6 +163,8 @@ class GanModule(GestureModule):
             D also scores every window of that many frames (`networks.WindowedDiscriminator`).
         feature_matching_weight: weight of feature matching in G's loss (0 in the paper): the mean squared
             difference of the real and generated frames' mean D features (`networks.Discriminator.features`).
+        speech_context_frames: 1 (paper: a per-frame Linear) or an odd number of frames: G and D read the speech
+            through a temporal convolution of that width (`networks.speech_embedding`).
         figure_every, validation_seed: see `GestureModule`.
     """
 
@@ -225,6 +229,7 @@ class GanModule(GestureModule):
         pose_statistics: dict | None = None,
         discriminator_windows: list[int] | None = None,
         feature_matching_weight: float = 0.0,
+        speech_context_frames: int = 1,
         lr_schedule: str = "constant",
         lr_schedule_iterations: int | None = None,
         figure_every: int = 1,
@@ -260,6 +265,8 @@ class GanModule(GestureModule):
             raise ValueError(
                 f"model.discriminator_windows must be window lengths of >= 2 frames, got {list(discriminator_windows)}"
             )
+        if speech_context_frames < 1 or speech_context_frames % 2 == 0:
+            raise ValueError(f"model.speech_context_frames must be odd and >= 1, got {speech_context_frames}")
         if lr_schedule not in LR_SCHEDULES:
             raise ValueError(f"model.lr_schedule must be one of {LR_SCHEDULES}, got {lr_schedule!r}")
         if lr_schedule != "constant" and not (lr_schedule_iterations or 0) >= 1:
@@ -281,6 +288,7 @@ class GanModule(GestureModule):
             hidden_size,
             num_layers,
             skeleton=skeleton if skeleton_output else None,
+            speech_context_frames=speech_context_frames,
         )
         # The moving average of G's weights (a copy that no optimizer steps), and how many updates it has had.
         self.generator_ema = None
@@ -295,6 +303,7 @@ class GanModule(GestureModule):
             "num_layers": num_layers,
             "pose_statistics": pose_statistics if discriminator_standardize else None,
             "velocity_std": pose_statistics["velocity_std"] if discriminator_velocity else None,
+            "speech_context_frames": speech_context_frames,
         }
         self.discriminator = (
             WindowedDiscriminator(discriminator_windows, **d_inputs)

@@ -136,13 +136,46 @@ class SkeletonPose(nn.Module):
         return (pose - self.scale_centre) / self.scale_half
 
 
+def speech_embedding(speech_dim: int, embed_dim: int, context_frames: int = 1) -> nn.Module:
+    """The speech stream's first layer: a per-frame Linear (context_frames = 1, the paper) or a temporal
+    convolution that reads each frame with the (context_frames - 1) / 2 frames either side (odd, zero past the
+    ends; the networks zero the padded frames first (`context_speech`), so a sequence gets the same embedding
+    alone as in a padded batch)."""
+    if context_frames == 1:
+        return nn.Linear(speech_dim, embed_dim)
+    if context_frames < 1 or context_frames % 2 == 0:
+        raise ValueError(f"networks.py: speech_context_frames must be odd and >= 1, got {context_frames}")
+    return SpeechContext(speech_dim, embed_dim, context_frames)
+
+
+def context_speech(embedding: nn.Module, speech: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+    """`speech` as the embedding should read it: unchanged for the per-frame Linear, padded frames zeroed for a
+    `SpeechContext`, whose real frames near a sequence's end would otherwise read the padding."""
+    if not isinstance(embedding, SpeechContext):
+        return speech
+    return speech * length_mask(lengths.to(speech.device), speech.shape[1]).unsqueeze(-1).to(speech.dtype)
+
+
+class SpeechContext(nn.Module):
+    """(B, T, speech_dim) -> (B, T, embed_dim): a Conv1d over time, kernel `context_frames`, centred."""
+
+    def __init__(self, speech_dim: int, embed_dim: int, context_frames: int):
+        super().__init__()
+        self.conv = nn.Conv1d(speech_dim, embed_dim, context_frames, padding=context_frames // 2)
+
+    def forward(self, speech: torch.Tensor) -> torch.Tensor:
+        return self.conv(speech.transpose(1, 2)).transpose(1, 2)
+
+
 class Generator(nn.Module):
     """Speech + noise -> pose sequence.
 
     speech (B, T, speech_dim) and noise z each -> Linear -> leaky ReLU (embed_dim); concatenated
     (2 * embed_dim) -> bidirectional LSTM (hidden_size, num_layers) -> leaky ReLU -> per-frame Linear
     -> pose (B, T, pose_dim). With `skeleton` (see `SkeletonPose`) the last layer keeps the skeleton instead:
-    link directions and lengths, positions by forward kinematics.
+    link directions and lengths, positions by forward kinematics. `speech_context_frames` > 1 (not in the paper)
+    reads the speech through a temporal convolution of that width instead of the per-frame Linear
+    (`speech_embedding`).
     """
 
     def __init__(
@@ -155,12 +188,13 @@ class Generator(nn.Module):
         num_layers: int = 2,
         dropout: float = 0.0,
         skeleton: dict | None = None,
+        speech_context_frames: int = 1,
     ):
         super().__init__()
         self.speech_dim = speech_dim
         self.noise_dim = noise_dim
         self.pose_dim = pose_dim
-        self.speech_embed = nn.Linear(speech_dim, embed_dim)
+        self.speech_embed = speech_embedding(speech_dim, embed_dim, speech_context_frames)
         self.noise_embed = nn.Linear(noise_dim, embed_dim)
         self.bilstm = MaskedBiLSTM(2 * embed_dim, hidden_size, num_layers, dropout)
         if skeleton is None:
@@ -197,7 +231,9 @@ class Generator(nn.Module):
                 f"networks.py: noise must have shape ({batch_size}, {self.noise_dim}) or "
                 f"({batch_size}, {max_len}, {self.noise_dim}), got {tuple(noise.shape)}"
             )
-        s = F.leaky_relu(self.speech_embed(speech), LEAKY_SLOPE)
+        s = F.leaky_relu(
+            self.speech_embed(context_speech(self.speech_embed, speech, lengths_cpu)), LEAKY_SLOPE
+        )
 
         h = self.bilstm(torch.cat([s, z], dim=-1), lengths_cpu)
         pose = self.to_pose(F.leaky_relu(h, LEAKY_SLOPE))
@@ -213,6 +249,7 @@ class Discriminator(nn.Module):
     the paper, change what the pose's Linear sees (`pose_view`): `pose_statistics` standardises each pose
     dimension; `velocity_std` appends each frame's change from the previous one (zero at the first frame),
     divided by that standard deviation, so that D scores how the poses move as well as where they are.
+    `speech_context_frames` as the generator's.
     """
 
     def __init__(
@@ -225,6 +262,7 @@ class Discriminator(nn.Module):
         dropout: float = 0.0,
         pose_statistics: dict | None = None,
         velocity_std: list[float] | None = None,
+        speech_context_frames: int = 1,
     ):
         super().__init__()
         self.pose_dim = pose_dim
@@ -252,7 +290,7 @@ class Discriminator(nn.Module):
                 )
             self.register_buffer("velocity_std", velocity_std.clamp(min=1e-6))
         self.pose_embed = nn.Linear(pose_dim * (2 if self.velocity else 1), embed_dim)
-        self.speech_embed = nn.Linear(speech_dim, embed_dim)
+        self.speech_embed = speech_embedding(speech_dim, embed_dim, speech_context_frames)
         self.bilstm = MaskedBiLSTM(2 * embed_dim, hidden_size, num_layers, dropout)
         self.to_logit = nn.Linear(2 * hidden_size, 1)
 
@@ -294,7 +332,7 @@ class Discriminator(nn.Module):
         """The LSTM's output before the logit layer, (B, T, 2 hidden_size): what feature matching compares
         (inputs as `forward`'s, checked there)."""
         p = F.leaky_relu(self.pose_embed(self.pose_view(pose)), LEAKY_SLOPE)
-        s = F.leaky_relu(self.speech_embed(speech), LEAKY_SLOPE)
+        s = F.leaky_relu(self.speech_embed(context_speech(self.speech_embed, speech, lengths)), LEAKY_SLOPE)
         return self.bilstm(torch.cat([p, s], dim=-1), lengths.cpu())
 
     def scores(self, pose: torch.Tensor, speech: torch.Tensor, lengths: torch.Tensor) -> list:
@@ -318,7 +356,8 @@ class WindowedDiscriminator(nn.Module):
     least one kept), and scores every window with its own bidirectional LSTM of the same sizes: a stroke's
     shape and the accent under it are one input there, where the frame discriminator has to assemble them over
     time steps. Not in the paper (`gan.discriminator_windows`). The window discriminators standardise as the
-    frame one does and see no frame-to-frame change (the frames of a window show it).
+    frame one does and see no frame-to-frame change (the frames of a window show it) and their window's speech
+    frames, with no context beyond them.
     """
 
     def __init__(
@@ -331,13 +370,22 @@ class WindowedDiscriminator(nn.Module):
         num_layers: int = 2,
         pose_statistics: dict | None = None,
         velocity_std: list[float] | None = None,
+        speech_context_frames: int = 1,
     ):
         super().__init__()
         if not windows or any(int(w) < 2 for w in windows):
             raise ValueError(f"networks.py: every window length must be >= 2 frames, got {list(windows)}")
         self.windows = [int(w) for w in windows]
         self.frame = Discriminator(
-            pose_dim, speech_dim, embed_dim, hidden_size, num_layers, 0.0, pose_statistics, velocity_std
+            pose_dim,
+            speech_dim,
+            embed_dim,
+            hidden_size,
+            num_layers,
+            0.0,
+            pose_statistics,
+            velocity_std,
+            speech_context_frames,
         )
         self.window_heads = nn.ModuleList(
             Discriminator(

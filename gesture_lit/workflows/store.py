@@ -84,6 +84,7 @@ MODEL_KEYS_ADDED_LATER = {
     "discriminator_velocity": (False, ()),
     "discriminator_windows": ([], ()),
     "feature_matching_weight": (0.0, ()),
+    "speech_context_frames": (1, ()),
 }
 
 
