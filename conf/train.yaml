@@ -88,8 +88,10 @@ gan:
   discriminator_velocity: false
   # D also scores windows of these many frames at 20 fps, each window's frames one input row of a bi-LSTM of its
   # own (gesture_lit/models/networks.py WindowedDiscriminator): a stroke and the accent under it are one input
-  # there. [] (paper): D scores frames only. D's and G's losses average the time scales.
+  # there. [] (paper): D scores frames only. D's and G's losses average the time scales, the frames with weight
+  # 1 and each window length with discriminator_window_weight.
   discriminator_windows: []
+  discriminator_window_weight: 1.0
   # Feature matching (Salimans et al. 2016): G's loss adds this weight x the mean squared difference between
   # the mean D features (D's LSTM output) over real frames and over generated frames. 0 (paper): G learns from
   # D's verdict alone, which says little once D is sure.

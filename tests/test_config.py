@@ -182,6 +182,8 @@ def test_a_later_gan_option_reaches_the_model_and_off_keeps_the_old_signature(ke
     before = compose_config([], tmp_path, tmp_path / "cache")
     with open_dict(before):
         del before.model[key]
+        if key == "discriminator_windows":  # the weight of its windows came with it
+            del before.model.discriminator_window_weight
     assert training_signature(before) == training_signature(off)
     paper = compose_config(["experiment=paper"], tmp_path, tmp_path / "cache")
     assert paper.model[key] == off.model[key]  # off in the paper preset

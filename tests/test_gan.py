@@ -388,6 +388,10 @@ def test_a_windowed_discriminator_scores_frames_and_windows_of_frames():
         adversarial_loss(scored, real=True),
         (adversarial_loss(scored[:1], real=True) + adversarial_loss(scored[1:], real=True)) / 2,
     )
+    torch.testing.assert_close(  # the frames weigh 1, each window length window_weight
+        adversarial_loss(scored, real=False, window_weight=0.25),
+        (adversarial_loss(scored[:1], real=False) + 0.25 * adversarial_loss(scored[1:], real=False)) / 1.25,
+    )
     # frames reordered within each window: the frame scale's first frame does not change its input, the
     # window's row does
     swapped = batch["motion"].clone()

@@ -30,6 +30,7 @@ model:
   discriminator_standardize: ${gan.discriminator_standardize}  # D sees each pose dimension standardised (conf/train.yaml gan)
   discriminator_velocity: ${gan.discriminator_velocity}  # D sees each frame's change too (conf/train.yaml gan)
   discriminator_windows: ${gan.discriminator_windows}  # D also scores windows of frames (conf/train.yaml gan)
+  discriminator_window_weight: ${gan.discriminator_window_weight}  # each window length's weight in the losses
   feature_matching_weight: ${gan.feature_matching_weight}  # G matches D's mean features (conf/train.yaml gan)
   figure_every: 1                  # log a wrist-height figure every N validations
   validation_seed: 1234            # fixed noise for dev-set validation

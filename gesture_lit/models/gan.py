@@ -28,8 +28,9 @@ Options that are not in the paper (off in `experiment=paper`):
 - `discriminator_velocity`: D also sees each frame's change from the previous frame, standardised
   (`networks.Discriminator.pose_view`): how the poses move, not only which poses occur;
 - `discriminator_windows`: D also scores windows of these many frames, each window one input row of its own
-  bidirectional LSTM (`networks.WindowedDiscriminator`); D's and G's adversarial losses are the mean over the
-  time scales of each scale's per-frame (per-window) loss;
+  bidirectional LSTM (`networks.WindowedDiscriminator`); D's and G's adversarial losses are the weighted mean
+  over the time scales of each scale's per-frame (per-window) loss, the frames' weight 1 and each window
+  length's `discriminator_window_weight`;
 - `speech_context_frames`: G and D read each frame's speech with the frames around it (a temporal
   convolution, `networks.speech_embedding`), so an accent is one input, not a bump to be found over time steps;
 - `feature_matching_weight`: G's loss adds weight x the mean squared difference between the mean over real
@@ -95,10 +96,11 @@ def closest_sample_error(errors: torch.Tensor, mask: torch.Tensor, window: int |
     return (closest * frames).sum(-1) / frames.sum(-1).clamp(min=1)
 
 
-def adversarial_loss(scored: list, real: bool) -> torch.Tensor:
+def adversarial_loss(scored: list, real: bool, window_weight: float = 1.0) -> torch.Tensor:
     """The binary cross-entropy of D's logits against real (1) or fake (0), the mean over real frames (windows)
-    of each time scale, averaged over the scales. scored: [(logits (B, T_s), mask (B, T_s))], as
-    `networks.Discriminator.scores` gives."""
+    of each time scale, averaged over the scales with weight 1 for the frames (the first) and `window_weight`
+    for each window length. scored: [(logits (B, T_s), mask (B, T_s))], as `networks.Discriminator.scores`
+    gives."""
     losses = [
         masked_mean(
             F.binary_cross_entropy_with_logits(
@@ -108,7 +110,10 @@ def adversarial_loss(scored: list, real: bool) -> torch.Tensor:
         )
         for logits, mask in scored
     ]
-    return losses[0] if len(losses) == 1 else torch.stack(losses).mean()
+    if len(losses) == 1:
+        return losses[0]
+    weights = torch.tensor([1.0] + [window_weight] * (len(losses) - 1), dtype=losses[0].dtype)
+    return (torch.stack(losses) * weights.to(losses[0].device)).sum() / weights.sum()
 
 
 def feature_matching_distance(real: torch.Tensor, fake: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -161,6 +166,8 @@ class GanModule(GestureModule):
             (`pose_statistics["velocity_std"]`).
         discriminator_windows: None or [] (paper: D scores frames) or window lengths in frames (each >= 2):
             D also scores every window of that many frames (`networks.WindowedDiscriminator`).
+        discriminator_window_weight: each window length's weight in D's and G's adversarial losses, the frames'
+            being 1 (`adversarial_loss`).
         feature_matching_weight: weight of feature matching in G's loss (0 in the paper): the mean squared
             difference of the real and generated frames' mean D features (`networks.Discriminator.features`).
         speech_context_frames: 1 (paper: a per-frame Linear) or an odd number of frames: G and D read the speech
@@ -228,6 +235,7 @@ class GanModule(GestureModule):
         discriminator_velocity: bool = False,
         pose_statistics: dict | None = None,
         discriminator_windows: list[int] | None = None,
+        discriminator_window_weight: float = 1.0,
         feature_matching_weight: float = 0.0,
         speech_context_frames: int = 1,
         lr_schedule: str = "constant",
@@ -258,6 +266,10 @@ class GanModule(GestureModule):
             raise ValueError(
                 "model.discriminator_velocity needs the data's pose statistics with their velocity_std "
                 "(pose_statistics=...)"
+            )
+        if not discriminator_window_weight > 0.0:
+            raise ValueError(
+                f"model.discriminator_window_weight must be > 0, got {discriminator_window_weight}"
             )
         if not feature_matching_weight >= 0.0:
             raise ValueError(f"model.feature_matching_weight must be >= 0, got {feature_matching_weight}")
@@ -436,8 +448,12 @@ class GanModule(GestureModule):
         )
         real_scored = [(logits.chunk(2)[0], mask.chunk(2)[0]) for logits, mask in scored]
         fake_scored = [(logits.chunk(2)[1], mask.chunk(2)[1]) for logits, mask in scored]
-        loss_real = adversarial_loss(real_scored, real=True)
-        loss_fake = adversarial_loss(fake_scored, real=False)
+        loss_real = adversarial_loss(
+            real_scored, real=True, window_weight=self.hparams.discriminator_window_weight
+        )
+        loss_fake = adversarial_loss(
+            fake_scored, real=False, window_weight=self.hparams.discriminator_window_weight
+        )
         (real_logits, mask), (fake_logits, _) = (
             real_scored[0],
             fake_scored[0],
@@ -469,7 +485,9 @@ class GanModule(GestureModule):
         noise = self.noise_for(many, kind=hp.train_noise).to(self.device)
         fakes = self.generator(many["speech"], noise, many["lengths"]).unflatten(0, (n_samples, -1))
         loss = adversarial_loss(
-            self.discriminator.scores(fakes[0], batch["speech"], batch["lengths"]), real=True
+            self.discriminator.scores(fakes[0], batch["speech"], batch["lengths"]),
+            real=True,
+            window_weight=hp.discriminator_window_weight,
         )
         stats = {"g_loss": loss.detach()}
         if hp.feature_matching_weight:
