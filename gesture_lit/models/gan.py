@@ -429,23 +429,22 @@ class GanModule(GestureModule):
             logged["val/d_real_train"] = float(masked_mean(torch.sigmoid(logits), mask))
         self.log_scalars(logged, self.iteration)
 
+    @staticmethod
+    def _real_and_fake(batch: dict, fake: torch.Tensor) -> tuple:
+        """D's inputs for the batch's real poses, then `fake`, as one batch of 2B sequences (one LSTM pass
+        instead of two): poses (2B, T, pose_dim), speech (2B, T, speech_dim), lengths (2B,)."""
+        return torch.cat([batch["motion"], fake]), batch["speech"].repeat(2, 1, 1), batch["lengths"].repeat(2)
+
     def _score_real_and_fake(self, batch: dict, fake: torch.Tensor) -> torch.Tensor:
-        """D's logits (2B, T): the batch's real poses, then `fake`, scored as one batch of 2B sequences
-        (one LSTM pass instead of two)."""
-        return self.discriminator(
-            torch.cat([batch["motion"], fake]),
-            batch["speech"].repeat(2, 1, 1),
-            batch["lengths"].repeat(2),
-        )
+        """D's frame logits (2B, T): the batch's real poses, then `fake` (`_real_and_fake`)."""
+        return self.discriminator(*self._real_and_fake(batch, fake))
 
     def _discriminator_step(self, batch: dict, opt_d, fake: torch.Tensor | None = None) -> dict:
         """One D update; returns its losses, D(x) and D(G(z)) before it, and the fakes it used."""
         if fake is None:
             with torch.no_grad():
                 fake = self._fake(batch)
-        scored = self.discriminator.scores(
-            torch.cat([batch["motion"], fake]), batch["speech"].repeat(2, 1, 1), batch["lengths"].repeat(2)
-        )
+        scored = self.discriminator.scores(*self._real_and_fake(batch, fake))
         real_scored = [(logits.chunk(2)[0], mask.chunk(2)[0]) for logits, mask in scored]
         fake_scored = [(logits.chunk(2)[1], mask.chunk(2)[1]) for logits, mask in scored]
         loss_real = adversarial_loss(
@@ -454,10 +453,9 @@ class GanModule(GestureModule):
         loss_fake = adversarial_loss(
             fake_scored, real=False, window_weight=self.hparams.discriminator_window_weight
         )
-        (real_logits, mask), (fake_logits, _) = (
-            real_scored[0],
-            fake_scored[0],
-        )  # the frames' scale: D(x), D(G(z))
+        # the frames' scale gives the logged D(x) and D(G(z))
+        real_logits, mask = real_scored[0]
+        fake_logits = fake_scored[0][0]
         opt_d.zero_grad()
         self.manual_backward(loss_real + loss_fake)
         grad_norm = self.grad_norm(self.discriminator.parameters())

@@ -4,7 +4,7 @@ Both networks work frame by frame on variable-length batches at 20 fps:
 
     Generator:      speech (B, T, 6) + noise z  ->  upper-body pose (B, T, 33)
     Discriminator:  pose (B, T, 33) + speech (B, T, 6)  ->  one real/fake logit per frame (B, T)
-    WindowedDiscriminator (not in the paper): the same, plus logits per window of w frames (B, T // w)
+    WindowedDiscriminator (not in the paper): the same, plus logits per window of w frames (B, ceil(T / w))
 
 Each input stream goes through its own linear layer + leaky ReLU to `embed_dim`, the embeddings are
 concatenated and read by a bidirectional LSTM whose backward direction reads each sequence reversed within
@@ -352,8 +352,8 @@ class WindowedDiscriminator(nn.Module):
     """The frame discriminator plus one per window length: (pose, speech) -> logits at several time scales.
 
     A window discriminator of length w sees each w consecutive frames of pose and speech as one input row,
-    (B, T // w, w * pose_dim) and (B, T // w, w * speech_dim) (a sequence's last partial window dropped, at
-    least one kept), and scores every window with its own bidirectional LSTM of the same sizes: a stroke's
+    (B, ceil(T / w), w * pose_dim) and (B, ceil(T / w), w * speech_dim) (`to_windows`; a sequence's last
+    partial window is masked out, at least one window kept), and scores every window with its own bidirectional LSTM of the same sizes: a stroke's
     shape and the accent under it are one input there, where the frame discriminator has to assemble them over
     time steps. Not in the paper (`gan.discriminator_windows`). The window discriminators standardise as the
     frame one does and see no frame-to-frame change (the frames of a window show it) and their window's speech
@@ -376,26 +376,21 @@ class WindowedDiscriminator(nn.Module):
         if not windows or any(int(w) < 2 for w in windows):
             raise ValueError(f"networks.py: every window length must be >= 2 frames, got {list(windows)}")
         self.windows = [int(w) for w in windows]
+        sizes = {"embed_dim": embed_dim, "hidden_size": hidden_size, "num_layers": num_layers}
         self.frame = Discriminator(
             pose_dim,
             speech_dim,
-            embed_dim,
-            hidden_size,
-            num_layers,
-            0.0,
-            pose_statistics,
-            velocity_std,
-            speech_context_frames,
+            **sizes,
+            pose_statistics=pose_statistics,
+            velocity_std=velocity_std,
+            speech_context_frames=speech_context_frames,
         )
         self.window_heads = nn.ModuleList(
             Discriminator(
                 w * pose_dim,
                 w * speech_dim,
-                embed_dim,
-                hidden_size,
-                num_layers,
-                0.0,
-                None
+                **sizes,
+                pose_statistics=None
                 if pose_statistics is None
                 else {k: list(pose_statistics[k]) * w for k in ("mean", "std")},
             )
