@@ -92,6 +92,10 @@ gan:
   # 1 and each window length with discriminator_window_weight.
   discriminator_windows: []
   discriminator_window_weight: 1.0
+  # What scores each window length's windows: lstm (a bi-LSTM across the windows, of the frame D's sizes) or mlp
+  # (each window on its own, a two-layer perceptron: gesture_lit/models/networks.py WindowMLP, one matrix
+  # product per layer where the LSTM makes a call per time step; ~10x cheaper on the CPU).
+  discriminator_window_head: lstm
   # Feature matching (Salimans et al. 2016): G's loss adds this weight x the mean squared difference between
   # the mean D features (D's LSTM output) over real frames and over generated frames. 0 (paper): G learns from
   # D's verdict alone, which says little once D is sure.

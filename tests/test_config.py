@@ -167,6 +167,7 @@ def test_a_setting_of_another_model_does_not_change_a_models_training_signature(
     "key, override",
     [
         ("discriminator_windows", "gan.discriminator_windows=[5,20]"),
+        ("discriminator_window_head", "gan.discriminator_windows=[5,20] gan.discriminator_window_head=mlp"),
         ("feature_matching_weight", "gan.feature_matching_weight=10"),
         ("speech_context_frames", "net.speech_context_frames=9"),
     ],
@@ -174,7 +175,7 @@ def test_a_setting_of_another_model_does_not_change_a_models_training_signature(
 def test_a_later_gan_option_reaches_the_model_and_off_keeps_the_old_signature(key, override, tmp_path):
     from gesture_lit.workflows.store import training_signature
 
-    on = compose_config([override], tmp_path, tmp_path / "cache")
+    on = compose_config(override.split(), tmp_path, tmp_path / "cache")
     off = compose_config([], tmp_path, tmp_path / "cache")
     assert on.model[key] != off.model[key]
     assert training_signature(on) != training_signature(off)
@@ -182,8 +183,15 @@ def test_a_later_gan_option_reaches_the_model_and_off_keeps_the_old_signature(ke
     before = compose_config([], tmp_path, tmp_path / "cache")
     with open_dict(before):
         del before.model[key]
-        if key == "discriminator_windows":  # the weight of its windows came with it
+        if key == "discriminator_windows":  # the weight and head of its windows came with it or later
             del before.model.discriminator_window_weight
+            del before.model.discriminator_window_head
     assert training_signature(before) == training_signature(off)
+    if key == "discriminator_window_head":  # the windowed D of the LSTM head keeps its earlier signature
+        windowed = compose_config(["gan.discriminator_windows=[5,20]"], tmp_path, tmp_path / "cache")
+        earlier = compose_config(["gan.discriminator_windows=[5,20]"], tmp_path, tmp_path / "cache")
+        with open_dict(earlier):
+            del earlier.model.discriminator_window_head
+        assert training_signature(earlier) == training_signature(windowed)
     paper = compose_config(["experiment=paper"], tmp_path, tmp_path / "cache")
     assert paper.model[key] == off.model[key]  # off in the paper preset

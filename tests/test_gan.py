@@ -406,6 +406,39 @@ def test_a_windowed_discriminator_scores_frames_and_windows_of_frames():
         tiny_gan(discriminator_windows=[1])
 
 
+def test_the_mlp_window_head_scores_each_window_on_its_own():
+    from gesture_lit.models.networks import WindowMLP
+
+    torch.manual_seed(0)
+    batch = random_batch(3)  # 12 frames: 3 windows of 4
+    batch["lengths"] = torch.tensor([12, 12, 12])
+
+    def window_logits(model, motion):
+        return model.discriminator.scores(motion, batch["speech"], batch["lengths"])[1][0]
+
+    changed = batch["motion"].clone()
+    changed[:, 9] += 1.0  # a frame of the third window
+    mlp = tiny_gan(discriminator_windows=[4], discriminator_window_head="mlp")
+    assert isinstance(mlp.discriminator.window_heads[0], WindowMLP)
+    before, after = window_logits(mlp, batch["motion"]), window_logits(mlp, changed)
+    # the third window's score moves, the other windows' do not
+    assert not torch.allclose(before[:, 2], after[:, 2])
+    torch.testing.assert_close(before[:, :2], after[:, :2], rtol=0, atol=0)
+    # where the LSTM head carries the change to the windows before it
+    lstm = tiny_gan(discriminator_windows=[4])
+    assert not torch.allclose(
+        window_logits(lstm, batch["motion"])[:, :2], window_logits(lstm, changed)[:, :2]
+    )
+    # padded windows score 0, and it trains with the unrolled steps discarded in its head too
+    short = mlp.discriminator.scores(batch["motion"], batch["speech"], torch.tensor([12, 7, 4]))[1]
+    assert short[0][1:, 2].abs().sum() == 0 and short[1].sum(1).tolist() == [3, 1, 1]
+    snapshots = record_discriminator(mlp)
+    fit_iterations(mlp, 1)
+    assert same_state(mlp.discriminator.state_dict(), snapshots["after_d_steps"][0])
+    with pytest.raises(ValueError, match="discriminator_window_head"):
+        tiny_gan(discriminator_windows=[4], discriminator_window_head="conv")
+
+
 def test_feature_matching_pulls_the_generated_mean_features_to_the_real_ones():
     from gesture_lit.models.gan import feature_matching_distance
 

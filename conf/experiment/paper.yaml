@@ -20,6 +20,7 @@ gan:
   discriminator_standardize: false  # D sees the poses as G makes them
   discriminator_velocity: false     # D sees poses, not their frame-to-frame change
   discriminator_windows: []         # D scores frames only
+  discriminator_window_head: lstm   # (no windows: nothing scores them)
   feature_matching_weight: 0.0      # G learns from D's verdict alone
 data:
   batch_size: 32

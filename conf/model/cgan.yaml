@@ -31,6 +31,7 @@ model:
   discriminator_velocity: ${gan.discriminator_velocity}  # D sees each frame's change too (conf/train.yaml gan)
   discriminator_windows: ${gan.discriminator_windows}  # D also scores windows of frames (conf/train.yaml gan)
   discriminator_window_weight: ${gan.discriminator_window_weight}  # each window length's weight in the losses
+  discriminator_window_head: ${gan.discriminator_window_head}  # lstm | mlp: what scores the windows
   feature_matching_weight: ${gan.feature_matching_weight}  # G matches D's mean features (conf/train.yaml gan)
   figure_every: 1                  # log a wrist-height figure every N validations
   validation_seed: 1234            # fixed noise for dev-set validation

@@ -30,7 +30,8 @@ Options that are not in the paper (off in `experiment=paper`):
 - `discriminator_windows`: D also scores windows of these many frames, each window one input row of its own
   bidirectional LSTM (`networks.WindowedDiscriminator`); D's and G's adversarial losses are the weighted mean
   over the time scales of each scale's per-frame (per-window) loss, the frames' weight 1 and each window
-  length's `discriminator_window_weight`;
+  length's `discriminator_window_weight`; `discriminator_window_head` "mlp" scores each window on its own by a
+  two-layer perceptron instead (`networks.WindowMLP`);
 - `speech_context_frames`: G and D read each frame's speech with the frames around it (a temporal
   convolution, `networks.speech_embedding`), so an accent is one input, not a bump to be found over time steps;
 - `feature_matching_weight`: G's loss adds weight x the mean squared difference between the mean over real
@@ -66,7 +67,7 @@ import torch.nn.functional as F
 from gesture_lit.data.batches import length_mask, masked_mean, split_batch
 from gesture_lit.eval.rows import row_name
 from gesture_lit.models.base import GestureModule, update_moving_average
-from gesture_lit.models.networks import Discriminator, Generator, WindowedDiscriminator
+from gesture_lit.models.networks import WINDOW_HEADS, Discriminator, Generator, WindowedDiscriminator
 from gesture_lit.models.noise import make_noise
 
 UNROLL_STYLES = ("paper", "official", "same_batch", "kept")
@@ -168,6 +169,8 @@ class GanModule(GestureModule):
             D also scores every window of that many frames (`networks.WindowedDiscriminator`).
         discriminator_window_weight: each window length's weight in D's and G's adversarial losses, the frames'
             being 1 (`adversarial_loss`).
+        discriminator_window_head: "lstm" (a bi-LSTM across each length's windows) or "mlp" (each window on
+            its own, `networks.WindowMLP`: far cheaper).
         feature_matching_weight: weight of feature matching in G's loss (0 in the paper): the mean squared
             difference of the real and generated frames' mean D features (`networks.Discriminator.features`).
         speech_context_frames: 1 (paper: a per-frame Linear) or an odd number of frames: G and D read the speech
@@ -236,6 +239,7 @@ class GanModule(GestureModule):
         pose_statistics: dict | None = None,
         discriminator_windows: list[int] | None = None,
         discriminator_window_weight: float = 1.0,
+        discriminator_window_head: str = "lstm",
         feature_matching_weight: float = 0.0,
         speech_context_frames: int = 1,
         lr_schedule: str = "constant",
@@ -270,6 +274,10 @@ class GanModule(GestureModule):
         if not discriminator_window_weight > 0.0:
             raise ValueError(
                 f"model.discriminator_window_weight must be > 0, got {discriminator_window_weight}"
+            )
+        if discriminator_window_head not in WINDOW_HEADS:
+            raise ValueError(
+                f"model.discriminator_window_head must be one of {WINDOW_HEADS}, got {discriminator_window_head!r}"
             )
         if not feature_matching_weight >= 0.0:
             raise ValueError(f"model.feature_matching_weight must be >= 0, got {feature_matching_weight}")
@@ -318,7 +326,7 @@ class GanModule(GestureModule):
             "speech_context_frames": speech_context_frames,
         }
         self.discriminator = (
-            WindowedDiscriminator(discriminator_windows, **d_inputs)
+            WindowedDiscriminator(discriminator_windows, **d_inputs, window_head=discriminator_window_head)
             if discriminator_windows
             else Discriminator(**d_inputs)
         )

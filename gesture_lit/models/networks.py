@@ -341,6 +341,69 @@ class Discriminator(nn.Module):
         return [(logits, length_mask(lengths.to(logits.device), pose.shape[1]))]
 
 
+class WindowMLP(nn.Module):
+    """(pose windows, speech windows) -> one real/fake logit per window, each window scored on its own.
+
+    The cheap window head of `WindowedDiscriminator` (`window_head="mlp"`, not in the paper): pose rows
+    (B, N, pose_dim) and speech rows (B, N, speech_dim) (`to_windows`) each -> Linear -> leaky ReLU
+    (embed_dim); concatenated -> Linear -> leaky ReLU (2 hidden_size) -> Linear -> logits (B, N), zero at
+    padded windows. No recurrence across windows (the frame discriminator sees the whole sequence): one
+    batched matrix product per layer instead of an LSTM's step-by-step calls. `pose_statistics` as
+    `Discriminator`'s.
+    """
+
+    def __init__(
+        self,
+        pose_dim: int,
+        speech_dim: int,
+        embed_dim: int = 64,
+        hidden_size: int = 128,
+        pose_statistics: dict | None = None,
+    ):
+        super().__init__()
+        self.pose_dim = pose_dim
+        self.speech_dim = speech_dim
+        self.standardize = pose_statistics is not None
+        if self.standardize:
+            mean = torch.as_tensor(pose_statistics["mean"], dtype=torch.float32)
+            std = torch.as_tensor(pose_statistics["std"], dtype=torch.float32)
+            if mean.shape != (pose_dim,) or std.shape != (pose_dim,):
+                raise ValueError(
+                    f"networks.py: pose_statistics need {pose_dim} values each, got {tuple(mean.shape)}, {tuple(std.shape)}"
+                )
+            self.register_buffer("pose_mean", mean)
+            self.register_buffer("pose_std", std.clamp(min=1e-6))
+        self.pose_embed = nn.Linear(pose_dim, embed_dim)
+        self.speech_embed = nn.Linear(speech_dim, embed_dim)
+        self.hidden = nn.Linear(2 * embed_dim, 2 * hidden_size)
+        self.to_logit = nn.Linear(2 * hidden_size, 1)
+
+    def forward(self, pose: torch.Tensor, speech: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+        """pose (B, N, pose_dim), speech (B, N, speech_dim), lengths (B,) windows per sequence ->
+        (B, N) logits (real = high), zero at padded windows."""
+        check_frames("pose", pose, self.pose_dim)
+        check_frames("speech", speech, self.speech_dim)
+        if pose.shape[:2] != speech.shape[:2]:
+            raise ValueError(
+                f"networks.py: pose {tuple(pose.shape)} and speech {tuple(speech.shape)} differ in (B, N)"
+            )
+        lengths_cpu = check_lengths(lengths, pose.shape[0], pose.shape[1])
+        view = (pose - self.pose_mean) / self.pose_std if self.standardize else pose
+        p = F.leaky_relu(self.pose_embed(view), LEAKY_SLOPE)
+        s = F.leaky_relu(self.speech_embed(speech), LEAKY_SLOPE)
+        h = F.leaky_relu(self.hidden(torch.cat([p, s], dim=-1)), LEAKY_SLOPE)
+        logits = self.to_logit(h).squeeze(-1)
+        return logits * length_mask(lengths_cpu.to(logits.device), pose.shape[1]).to(logits.dtype)
+
+    def scores(self, pose: torch.Tensor, speech: torch.Tensor, lengths: torch.Tensor) -> list:
+        """[(logits (B, N), mask (B, N))], as `Discriminator.scores`."""
+        logits = self(pose, speech, lengths)
+        return [(logits, length_mask(lengths.to(logits.device), pose.shape[1]))]
+
+
+WINDOW_HEADS = ("lstm", "mlp")
+
+
 def to_windows(x: torch.Tensor, window: int) -> torch.Tensor:
     """(B, T, C) frames -> (B, ceil(T / window), window * C): each row the `window` consecutive frames it
     covers side by side, the last one zero-padded."""
@@ -353,11 +416,13 @@ class WindowedDiscriminator(nn.Module):
 
     A window discriminator of length w sees each w consecutive frames of pose and speech as one input row,
     (B, ceil(T / w), w * pose_dim) and (B, ceil(T / w), w * speech_dim) (`to_windows`; a sequence's last
-    partial window is masked out, at least one window kept), and scores every window with its own bidirectional LSTM of the same sizes: a stroke's
-    shape and the accent under it are one input there, where the frame discriminator has to assemble them over
-    time steps. Not in the paper (`gan.discriminator_windows`). The window discriminators standardise as the
-    frame one does and see no frame-to-frame change (the frames of a window show it) and their window's speech
-    frames, with no context beyond them.
+    partial window is masked out, at least one window kept), and scores every window with a head of its own:
+    `window_head="lstm"`, a bidirectional LSTM of the same sizes across the windows (`Discriminator`), or
+    "mlp", each window on its own by a two-layer perceptron (`WindowMLP`, far cheaper). A stroke's shape and
+    the accent under it are one input there, where the frame discriminator has to assemble them over time
+    steps. Not in the paper (`gan.discriminator_windows`, `gan.discriminator_window_head`). The window heads
+    standardise as the frame one does and see no frame-to-frame change (the frames of a window show it) and
+    their window's speech frames, with no context beyond them.
     """
 
     def __init__(
@@ -371,10 +436,13 @@ class WindowedDiscriminator(nn.Module):
         pose_statistics: dict | None = None,
         velocity_std: list[float] | None = None,
         speech_context_frames: int = 1,
+        window_head: str = "lstm",
     ):
         super().__init__()
         if not windows or any(int(w) < 2 for w in windows):
             raise ValueError(f"networks.py: every window length must be >= 2 frames, got {list(windows)}")
+        if window_head not in WINDOW_HEADS:
+            raise ValueError(f"networks.py: window_head must be one of {WINDOW_HEADS}, got {window_head!r}")
         self.windows = [int(w) for w in windows]
         sizes = {"embed_dim": embed_dim, "hidden_size": hidden_size, "num_layers": num_layers}
         self.frame = Discriminator(
@@ -385,17 +453,18 @@ class WindowedDiscriminator(nn.Module):
             velocity_std=velocity_std,
             speech_context_frames=speech_context_frames,
         )
-        self.window_heads = nn.ModuleList(
-            Discriminator(
-                w * pose_dim,
-                w * speech_dim,
-                **sizes,
-                pose_statistics=None
+
+        def head(w: int) -> nn.Module:
+            statistics = (
+                None
                 if pose_statistics is None
-                else {k: list(pose_statistics[k]) * w for k in ("mean", "std")},
+                else {k: list(pose_statistics[k]) * w for k in ("mean", "std")}
             )
-            for w in self.windows
-        )
+            if window_head == "mlp":
+                return WindowMLP(w * pose_dim, w * speech_dim, embed_dim, hidden_size, statistics)
+            return Discriminator(w * pose_dim, w * speech_dim, **sizes, pose_statistics=statistics)
+
+        self.window_heads = nn.ModuleList(head(w) for w in self.windows)
 
     def forward(self, pose: torch.Tensor, speech: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """The frame discriminator's logits (B, T), as `Discriminator.forward`."""

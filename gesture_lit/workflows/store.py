@@ -82,7 +82,8 @@ MODEL_KEYS_ADDED_LATER = {
     "lr_schedule": ("constant", ("lr_schedule_iterations",)),
     "variety_window": (None, ()),
     "discriminator_velocity": (False, ()),
-    "discriminator_windows": ([], ("discriminator_window_weight",)),
+    "discriminator_windows": ([], ("discriminator_window_weight", "discriminator_window_head")),
+    "discriminator_window_head": ("lstm", ()),
     "feature_matching_weight": (0.0, ()),
     "speech_context_frames": (1, ()),
 }
