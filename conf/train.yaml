@@ -96,6 +96,11 @@ gan:
   # (each window on its own, a two-layer perceptron: gesture_lit/models/networks.py WindowMLP, one matrix
   # product per layer where the LSTM makes a call per time step; ~10x cheaper on the CPU).
   discriminator_window_head: lstm
+  # A matching-aware D (Reed et al. 2016): real poses paired with another training sequence's speech (the next
+  # one in the batch) are fakes too, weighted this much against G's fakes: D's loss is
+  # loss_real + (loss_fake + w loss_mismatched) / (1 + w). 0 (paper): D can pass real motion on any speech,
+  # and so need not learn when, in the speech, a gesture belongs (gesture_lit/models/gan.py mismatched_speech).
+  mismatched_speech_weight: 0.0
   # Feature matching (Salimans et al. 2016): G's loss adds this weight x the mean squared difference between
   # the mean D features (D's LSTM output) over real frames and over generated frames. 0 (paper): G learns from
   # D's verdict alone, which says little once D is sure.

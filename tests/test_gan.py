@@ -439,6 +439,34 @@ def test_the_mlp_window_head_scores_each_window_on_its_own():
         tiny_gan(discriminator_windows=[4], discriminator_window_head="conv")
 
 
+def test_a_matching_aware_discriminator_learns_which_speech_the_motion_answers():
+    from gesture_lit.models.gan import mismatched_speech
+
+    batch = random_batch(3)
+    speech, lengths = mismatched_speech(batch["speech"], batch["lengths"])
+    assert torch.equal(speech[0], batch["speech"][1]) and torch.equal(speech[2], batch["speech"][0])
+    assert lengths.tolist() == [min(batch["lengths"][i], batch["lengths"][(i + 1) % 3]) for i in range(3)]
+
+    # On a fixed batch, D with the term scores the real poses higher on their own speech than on the next
+    # sequence's; without it nothing teaches D the pairing
+    gaps = {}
+    for weight in (0.0, 1.0):
+        torch.manual_seed(0)
+        model = tiny_gan(mismatched_speech_weight=weight, unroll_steps=0, lr_discriminator=3e-2)
+        fit_iterations(model, 60)
+        batch = random_batch(4)
+        wrong, wrong_lengths = mismatched_speech(batch["speech"], batch["lengths"])
+        mask = batch["lengths"].unsqueeze(1) > torch.arange(batch["motion"].shape[1])
+        wrong_mask = wrong_lengths.unsqueeze(1) > torch.arange(batch["motion"].shape[1])
+        with torch.no_grad():
+            own = torch.sigmoid(model.discriminator(batch["motion"], batch["speech"], batch["lengths"]))
+            other = torch.sigmoid(model.discriminator(batch["motion"], wrong, wrong_lengths))
+        gaps[weight] = (own[mask].mean() - other[wrong_mask].mean()).item()
+    assert gaps[1.0] > 0.2 and gaps[1.0] > gaps[0.0] + 0.15, gaps
+    with pytest.raises(ValueError, match="mismatched_speech_weight"):
+        tiny_gan(mismatched_speech_weight=-1.0)
+
+
 def test_feature_matching_pulls_the_generated_mean_features_to_the_real_ones():
     from gesture_lit.models.gan import feature_matching_distance
 

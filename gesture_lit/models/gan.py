@@ -32,6 +32,9 @@ Options that are not in the paper (off in `experiment=paper`):
   over the time scales of each scale's per-frame (per-window) loss, the frames' weight 1 and each window
   length's `discriminator_window_weight`; `discriminator_window_head` "mlp" scores each window on its own by a
   two-layer perceptron instead (`networks.WindowMLP`);
+- `mismatched_speech_weight`: a matching-aware D (Reed et al., "Generative adversarial text to image
+  synthesis", ICML 2016): real poses with another sequence's speech are fakes too, so D must judge whether
+  the motion answers *this* speech, not only whether it is real motion;
 - `speech_context_frames`: G and D read each frame's speech with the frames around it (a temporal
   convolution, `networks.speech_embedding`), so an accent is one input, not a bump to be found over time steps;
 - `feature_matching_weight`: G's loss adds weight x the mean squared difference between the mean over real
@@ -117,6 +120,13 @@ def adversarial_loss(scored: list, real: bool, window_weight: float = 1.0) -> to
     return (torch.stack(losses) * weights.to(losses[0].device)).sum() / weights.sum()
 
 
+def mismatched_speech(speech: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Each sequence's speech replaced by the next sequence's in the batch (the last takes the first's), for
+    the matching-aware discriminator (Reed et al. 2016): speech (B, T, speech_dim), lengths (B,) -> the
+    rolled speech and the lengths both sequences cover, min(own, other's). Needs B >= 2."""
+    return speech.roll(-1, dims=0), torch.minimum(lengths, lengths.roll(-1, dims=0))
+
+
 def feature_matching_distance(real: torch.Tensor, fake: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     """Feature matching's distance (Salimans et al. 2016): the mean over feature dimensions of the squared
     difference between the mean real and the mean generated feature vector, each mean over the real frames of
@@ -171,6 +181,9 @@ class GanModule(GestureModule):
             being 1 (`adversarial_loss`).
         discriminator_window_head: "lstm" (a bi-LSTM across each length's windows) or "mlp" (each window on
             its own, `networks.WindowMLP`: far cheaper).
+        mismatched_speech_weight: weight of the matching-aware term in D's loss (0 in the paper; Reed et al.
+            2016): real poses paired with another sequence's speech (`mismatched_speech`) are fakes too, and D's
+            loss is loss_real + (loss_fake + w loss_mismatched) / (1 + w).
         feature_matching_weight: weight of feature matching in G's loss (0 in the paper): the mean squared
             difference of the real and generated frames' mean D features (`networks.Discriminator.features`).
         speech_context_frames: 1 (paper: a per-frame Linear) or an odd number of frames: G and D read the speech
@@ -240,6 +253,7 @@ class GanModule(GestureModule):
         discriminator_windows: list[int] | None = None,
         discriminator_window_weight: float = 1.0,
         discriminator_window_head: str = "lstm",
+        mismatched_speech_weight: float = 0.0,
         feature_matching_weight: float = 0.0,
         speech_context_frames: int = 1,
         lr_schedule: str = "constant",
@@ -279,6 +293,8 @@ class GanModule(GestureModule):
             raise ValueError(
                 f"model.discriminator_window_head must be one of {WINDOW_HEADS}, got {discriminator_window_head!r}"
             )
+        if not mismatched_speech_weight >= 0.0:
+            raise ValueError(f"model.mismatched_speech_weight must be >= 0, got {mismatched_speech_weight}")
         if not feature_matching_weight >= 0.0:
             raise ValueError(f"model.feature_matching_weight must be >= 0, got {feature_matching_weight}")
         if discriminator_windows and any(int(w) < 2 for w in discriminator_windows):
@@ -452,15 +468,30 @@ class GanModule(GestureModule):
         if fake is None:
             with torch.no_grad():
                 fake = self._fake(batch)
-        scored = self.discriminator.scores(*self._real_and_fake(batch, fake))
-        real_scored = [(logits.chunk(2)[0], mask.chunk(2)[0]) for logits, mask in scored]
-        fake_scored = [(logits.chunk(2)[1], mask.chunk(2)[1]) for logits, mask in scored]
-        loss_real = adversarial_loss(
-            real_scored, real=True, window_weight=self.hparams.discriminator_window_weight
+        hp = self.hparams
+        mismatched = hp.mismatched_speech_weight and len(batch["lengths"]) > 1
+        poses, speech, lengths = self._real_and_fake(batch, fake)
+        if mismatched:  # the real poses once more, each with another sequence's speech: one pass of 3B
+            wrong_speech, wrong_lengths = mismatched_speech(batch["speech"], batch["lengths"])
+            poses = torch.cat([poses, batch["motion"]])
+            speech = torch.cat([speech, wrong_speech])
+            lengths = torch.cat([lengths, wrong_lengths])
+        parts = 3 if mismatched else 2
+        scored = self.discriminator.scores(poses, speech, lengths)
+        real_scored, fake_scored, *wrong_scored = (
+            [(logits.chunk(parts)[i], mask.chunk(parts)[i]) for logits, mask in scored] for i in range(parts)
         )
-        loss_fake = adversarial_loss(
-            fake_scored, real=False, window_weight=self.hparams.discriminator_window_weight
-        )
+        loss_real = adversarial_loss(real_scored, real=True, window_weight=hp.discriminator_window_weight)
+        loss_fake = adversarial_loss(fake_scored, real=False, window_weight=hp.discriminator_window_weight)
+        stats = {}
+        if mismatched:
+            loss_wrong = adversarial_loss(
+                wrong_scored[0], real=False, window_weight=hp.discriminator_window_weight
+            )
+            weight = hp.mismatched_speech_weight
+            loss_fake = (loss_fake + weight * loss_wrong) / (1.0 + weight)
+            wrong_logits, wrong_mask = wrong_scored[0][0]
+            stats["d_mismatched"] = masked_mean(torch.sigmoid(wrong_logits.detach()), wrong_mask)
         # the frames' scale gives the logged D(x) and D(G(z))
         real_logits, mask = real_scored[0]
         fake_logits = fake_scored[0][0]
@@ -477,6 +508,7 @@ class GanModule(GestureModule):
             "grad_norm_d": grad_norm,
             "fake": fake,
             "mask": mask,
+            **stats,
         }
 
     def _generator_step(self, batch: dict, opt_g) -> dict:
@@ -580,6 +612,8 @@ class GanModule(GestureModule):
             "train/grad_norm_d": stats["grad_norm_d"],
             "train/grad_norm_g": g_stats["grad_norm_g"],
         }
+        if "d_mismatched" in stats:  # D(x) with another sequence's speech (mismatched_speech_weight)
+            logged["train/d_mismatched"] = stats["d_mismatched"]
         for key in ("mode_seeking_ratio", "variety_error", "feature_matching"):
             if key in g_stats:
                 logged[f"train/{key}"] = g_stats[key]
