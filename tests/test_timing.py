@@ -47,6 +47,17 @@ def test_true_motion_times_its_speech_and_other_speech_does_not():
     assert wrong["phrase_agreement"] < true["phrase_agreement"] - 0.1
     assert wrong["beat_error_s"] > 3 * true["beat_error_s"]
     assert 0 <= wrong["beat_error_s"] <= BEAT_WINDOW_S
+    # the strokes are fast and the holds slow in the true motion; a smoothed copy is slow in its strokes
+    assert true["stroke_wrist_speed"] > 2 * true["hold_wrist_speed"]
+    kernel = np.ones(9) / 9
+    smoothed = [
+        np.stack(
+            [np.convolve(np.pad(m[:, d], 4, mode="edge"), kernel, "valid") for d in range(m.shape[1])], 1
+        )
+        for m in (motion(p, 100 + i) for i, p in enumerate(plans))
+    ]
+    slow = speech_timing(smoothed, plans)
+    assert slow["stroke_wrist_speed"] < 0.8 * true["stroke_wrist_speed"]
 
 
 def test_still_motion_has_no_beats():
@@ -54,6 +65,7 @@ def test_still_motion_has_no_beats():
     still = np.repeat(motion(p, 1)[:1], int(p["duration_s"] * 20), axis=0)
     result = speech_timing([still], [p])
     assert result["beat_error_s"] == pytest.approx(BEAT_WINDOW_S)
+    assert result["stroke_wrist_speed"] == 0.0 and result["hold_wrist_speed"] == 0.0
 
 
 def test_one_plan_per_motion():

@@ -47,6 +47,12 @@ MEASURES = [
         "beat_error_s", ("motion", "speech_timing", "beat_error_s"), "beat error (s)", "beat error (s)", False
     ),
     Measure(
+        "stroke_wrist_speed",
+        ("motion", "speech_timing", "stroke_wrist_speed"),
+        "stroke wrist speed (cm/s)",
+    ),
+    Measure("hold_wrist_speed", ("motion", "speech_timing", "hold_wrist_speed"), "hold wrist speed (cm/s)"),
+    Measure(
         "kde_fixed",
         ("kde_fixed_bandwidth", "mean"),
         "log-likelihood (fixed bandwidth)",

@@ -11,6 +11,10 @@ corpus's own sampler. These two measures use the corpus's truth (the plan beside
 - **beat error**: for every accented syllable inside a phrase, the time (s) from the accent to the nearest
   local maximum of the higher hand's wrist height within ``BEAT_WINDOW_S``; ``BEAT_WINDOW_S`` where there is
   none. Beat strokes culminate on the accent's vowel centre, so the true motion scores near 0.
+- **stroke and hold wrist speed** (cm/s): the higher hand's wrist speed on the frames inside a phrase within
+  ``STROKE_S`` of an accent (the beat strokes) and on those at least ``HOLD_GAP_S`` from every accent (the
+  holds between beats). A model that smooths its beats away is slow in the strokes; one whose hands drift
+  between beats is fast in the holds. Compare each with the real motion's (``speech_timing_of_real_data``).
 
 Higher phrase agreement and lower beat error are better; the true sampler and real motion assigned to the
 wrong speech (Table 1's "True sampler" and "Mismatched real motion" rows) bracket what a model can reach.
@@ -26,6 +30,8 @@ from gesture_lit.data.corpus_truth import ACTIVE_WRIST_HEIGHT, phrase_intervals,
 from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 
 BEAT_WINDOW_S = 0.4  # seconds either side of an accent searched for its stroke; also the error if none
+STROKE_S = 0.1  # seconds either side of an accent that count as its beat stroke
+HOLD_GAP_S = 0.3  # seconds from every accent beyond which a frame inside a phrase counts as a hold
 
 
 def phrase_agreement(poses: np.ndarray, plan: dict, fps: float, joint_names: Sequence[str]) -> float:
@@ -66,20 +72,51 @@ def beat_errors(poses: np.ndarray, plan: dict, fps: float, joint_names: Sequence
     return errors
 
 
+def stroke_and_hold_speeds(
+    poses: np.ndarray, plan: dict, fps: float, joint_names: Sequence[str]
+) -> tuple[np.ndarray, np.ndarray]:
+    """The higher hand's wrist speed (cm/s, central differences) on the stroke frames and on the hold frames
+    inside the plan's phrases (see the module docstring): two 1-D arrays, either possibly empty."""
+    names = list(joint_names)
+    joints = np.asarray(poses, dtype=np.float64).reshape(len(poses), len(names), 3)
+    wrists = joints[:, [names.index("LeftHand"), names.index("RightHand")]]
+    n = len(wrists)
+    if n < 3:
+        return np.zeros(0), np.zeros(0)
+    speed = np.zeros((n, 2))
+    speed[1:-1] = np.linalg.norm(wrists[2:] - wrists[:-2], axis=-1) * fps / 2.0
+    higher = np.argmax(wrist_heights(poses, names), axis=1)
+    speed = speed[np.arange(n), higher]
+    t = np.arange(n) / fps
+    inside = np.zeros(n, dtype=bool)
+    for start, end in phrase_intervals(plan):
+        inside |= (t >= start) & (t <= end)
+    accents = np.array(
+        [float(s["nucleus_s"]) for p in plan["phrases"] for s in p["syllables"] if s["accented"]]
+    )
+    gap = np.min(np.abs(t[:, None] - accents[None, :]), axis=1) if len(accents) else np.full(n, np.inf)
+    inside[[0, -1]] = False  # no central difference there
+    return speed[inside & (gap <= STROKE_S)], speed[inside & (gap >= HOLD_GAP_S)]
+
+
 def speech_timing(
     motions: Sequence[np.ndarray],
     plans: Sequence[dict],
     fps: float = 20.0,
     joint_names: Sequence[str] = UPPER_BODY_JOINTS,
 ) -> dict[str, float]:
-    """Phrase agreement (mean over utterances) and beat error (mean over accents, s) of `motions[i]`
-    answering the speech of `plans[i]`."""
+    """Phrase agreement (mean over utterances), beat error (mean over accents, s) and the stroke and hold wrist
+    speeds (means over their frames, cm/s) of `motions[i]` answering the speech of `plans[i]`."""
     if len(motions) != len(plans):
         raise ValueError(f"{len(motions)} motions for {len(plans)} plans; expected one per plan")
     agreement = [phrase_agreement(m, p, fps, joint_names) for m, p in zip(motions, plans)]
     errors = [e for m, p in zip(motions, plans) for e in beat_errors(m, p, fps, joint_names)]
+    strokes, holds = zip(*(stroke_and_hold_speeds(m, p, fps, joint_names) for m, p in zip(motions, plans)))
+    strokes, holds = np.concatenate(strokes), np.concatenate(holds)
     return {
         "phrase_agreement": float(np.mean(agreement)),
         "beat_error_s": float(np.mean(errors)) if errors else float("nan"),
         "n_accents": len(errors),
+        "stroke_wrist_speed": float(strokes.mean()) if len(strokes) else float("nan"),
+        "hold_wrist_speed": float(holds.mean()) if len(holds) else float("nan"),
     }
