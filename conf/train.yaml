@@ -101,6 +101,10 @@ gan:
   # loss_real + (loss_fake + w loss_mismatched) / (1 + w). 0 (paper): D can pass real motion on any speech,
   # and so need not learn when, in the speech, a gesture belongs (gesture_lit/models/gan.py mismatched_speech).
   mismatched_speech_weight: 0.0
+  # Which speech those pairs get: 0, the next sequence's (Reed et al.); a number of frames, the sequence's own
+  # speech that many frames out of step (motion late in even sequences, early in odd ones;
+  # gesture_lit/models/gan.py shifted_pairs): D then learns when in the speech a gesture belongs, e.g. 6 (0.3 s).
+  mismatched_speech_shift: 0
   # Feature matching (Salimans et al. 2016): G's loss adds this weight x the mean squared difference between
   # the mean D features (D's LSTM output) over real frames and over generated frames. 0 (paper): G learns from
   # D's verdict alone, which says little once D is sure.

@@ -170,6 +170,7 @@ def test_a_setting_of_another_model_does_not_change_a_models_training_signature(
         ("discriminator_window_head", "gan.discriminator_windows=[5,20] gan.discriminator_window_head=mlp"),
         ("feature_matching_weight", "gan.feature_matching_weight=10"),
         ("mismatched_speech_weight", "gan.mismatched_speech_weight=1"),
+        ("mismatched_speech_shift", "gan.mismatched_speech_weight=1 gan.mismatched_speech_shift=6"),
         ("speech_context_frames", "net.speech_context_frames=9"),
     ],
 )
@@ -188,6 +189,10 @@ def test_a_later_gan_option_reaches_the_model_and_off_keeps_the_old_signature(ke
             del before.model.discriminator_window_weight
             del before.model.discriminator_window_head
     assert training_signature(before) == training_signature(off)
+    if key == "mismatched_speech_weight":  # its shift came later
+        with open_dict(before):
+            del before.model.mismatched_speech_shift
+        assert training_signature(before) == training_signature(off)
     if key == "discriminator_window_head":  # the windowed D of the LSTM head keeps its earlier signature
         windowed = compose_config(["gan.discriminator_windows=[5,20]"], tmp_path, tmp_path / "cache")
         earlier = compose_config(["gan.discriminator_windows=[5,20]"], tmp_path, tmp_path / "cache")

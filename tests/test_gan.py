@@ -467,6 +467,45 @@ def test_a_matching_aware_discriminator_learns_which_speech_the_motion_answers()
         tiny_gan(mismatched_speech_weight=-1.0)
 
 
+def test_shifted_pairs_put_each_sequence_out_of_step_with_its_own_speech():
+    from gesture_lit.models.gan import shifted_pairs
+
+    batch = random_batch(3)  # lengths 12 and two of 4..12
+    poses, speech, lengths = shifted_pairs(batch["motion"], batch["speech"], batch["lengths"], 3)
+    assert poses.shape == batch["motion"].shape and speech.shape == batch["speech"].shape
+    assert lengths.tolist() == (batch["lengths"] - 3).clamp(min=1).tolist()
+    # sequence 0 (even): motion 3 frames late, its frame t + 3 with speech frame t; sequence 1 (odd): early
+    torch.testing.assert_close(poses[0, :9], batch["motion"][0, 3:])
+    torch.testing.assert_close(speech[0, :9], batch["speech"][0, :9])
+    n = int(lengths[1])
+    torch.testing.assert_close(poses[1, :n], batch["motion"][1, :n])
+    torch.testing.assert_close(speech[1, :n], batch["speech"][1, 3 : 3 + n])
+    assert poses[0, 9:].abs().sum() == 0  # zero-padded to T
+    with pytest.raises(ValueError, match="shift"):
+        shifted_pairs(batch["motion"], batch["speech"], batch["lengths"], 12)
+
+    # D with shifted pairs as fakes learns the timing on a fixed batch: the real poses score higher on their own
+    # speech in step than 3 frames out of step; with the term off, it does not
+    gaps = {}
+    for weight in (0.0, 1.0):
+        torch.manual_seed(0)
+        model = tiny_gan(
+            mismatched_speech_weight=weight, mismatched_speech_shift=3, unroll_steps=0, lr_discriminator=3e-2
+        )
+        fit_iterations(model, 60)
+        batch = random_batch(4)
+        shifted = shifted_pairs(batch["motion"], batch["speech"], batch["lengths"], 3)
+        mask = batch["lengths"].unsqueeze(1) > torch.arange(12)
+        shifted_mask = shifted[2].unsqueeze(1) > torch.arange(12)
+        with torch.no_grad():
+            own = torch.sigmoid(model.discriminator(batch["motion"], batch["speech"], batch["lengths"]))
+            off = torch.sigmoid(model.discriminator(*shifted))
+        gaps[weight] = (own[mask].mean() - off[shifted_mask].mean()).item()
+    assert gaps[1.0] > 0.2 and gaps[1.0] > gaps[0.0] + 0.15, gaps
+    with pytest.raises(ValueError, match="mismatched_speech_shift"):
+        tiny_gan(mismatched_speech_shift=-2)
+
+
 def test_feature_matching_pulls_the_generated_mean_features_to_the_real_ones():
     from gesture_lit.models.gan import feature_matching_distance
 

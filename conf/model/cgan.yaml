@@ -33,6 +33,7 @@ model:
   discriminator_window_weight: ${gan.discriminator_window_weight}  # each window length's weight in the losses
   discriminator_window_head: ${gan.discriminator_window_head}  # lstm | mlp: what scores the windows
   mismatched_speech_weight: ${gan.mismatched_speech_weight}  # D also rejects real poses on wrong speech (conf/train.yaml gan)
+  mismatched_speech_shift: ${gan.mismatched_speech_shift}    # 0: another sequence's speech; n: its own, n frames off
   feature_matching_weight: ${gan.feature_matching_weight}  # G matches D's mean features (conf/train.yaml gan)
   figure_every: 1                  # log a wrist-height figure every N validations
   validation_seed: 1234            # fixed noise for dev-set validation

@@ -127,6 +127,21 @@ def mismatched_speech(speech: torch.Tensor, lengths: torch.Tensor) -> tuple[torc
     return speech.roll(-1, dims=0), torch.minimum(lengths, lengths.roll(-1, dims=0))
 
 
+def shifted_pairs(
+    motion: torch.Tensor, speech: torch.Tensor, lengths: torch.Tensor, shift: int
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Each sequence's own motion and speech, `shift` frames out of step: the even sequences' motion late
+    (frame t + shift with speech frame t), the odd ones' early. motion (B, T, pose_dim), speech (B, T,
+    speech_dim), lengths (B,) -> the pairs, zero-padded to T, and their lengths max(length - shift, 1)."""
+    if not 1 <= shift < motion.shape[1]:
+        raise ValueError(f"a shift of {shift} frames needs 1 <= shift < T = {motion.shape[1]}")
+    late = torch.arange(len(lengths), device=motion.device) % 2 == 0
+    moved = torch.where(late[:, None, None], motion[:, shift:], motion[:, :-shift])
+    heard = torch.where(late[:, None, None], speech[:, :-shift], speech[:, shift:])
+    pad = (0, 0, 0, shift)
+    return F.pad(moved, pad), F.pad(heard, pad), (lengths - shift).clamp(min=1)
+
+
 def feature_matching_distance(real: torch.Tensor, fake: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     """Feature matching's distance (Salimans et al. 2016): the mean over feature dimensions of the squared
     difference between the mean real and the mean generated feature vector, each mean over the real frames of
@@ -184,6 +199,9 @@ class GanModule(GestureModule):
         mismatched_speech_weight: weight of the matching-aware term in D's loss (0 in the paper; Reed et al.
             2016): real poses paired with another sequence's speech (`mismatched_speech`) are fakes too, and D's
             loss is loss_real + (loss_fake + w loss_mismatched) / (1 + w).
+        mismatched_speech_shift: 0 (Reed et al.): the mismatched pairs take the next sequence's speech; a
+            number of frames: each sequence's own speech that many frames out of step (`shifted_pairs`), so D
+            learns when, not only whether, the motion answers the speech.
         feature_matching_weight: weight of feature matching in G's loss (0 in the paper): the mean squared
             difference of the real and generated frames' mean D features (`networks.Discriminator.features`).
         speech_context_frames: 1 (paper: a per-frame Linear) or an odd number of frames: G and D read the speech
@@ -254,6 +272,7 @@ class GanModule(GestureModule):
         discriminator_window_weight: float = 1.0,
         discriminator_window_head: str = "lstm",
         mismatched_speech_weight: float = 0.0,
+        mismatched_speech_shift: int = 0,
         feature_matching_weight: float = 0.0,
         speech_context_frames: int = 1,
         lr_schedule: str = "constant",
@@ -295,6 +314,10 @@ class GanModule(GestureModule):
             )
         if not mismatched_speech_weight >= 0.0:
             raise ValueError(f"model.mismatched_speech_weight must be >= 0, got {mismatched_speech_weight}")
+        if not (isinstance(mismatched_speech_shift, int) and mismatched_speech_shift >= 0):
+            raise ValueError(
+                f"model.mismatched_speech_shift must be a whole number of frames >= 0, got {mismatched_speech_shift}"
+            )
         if not feature_matching_weight >= 0.0:
             raise ValueError(f"model.feature_matching_weight must be >= 0, got {feature_matching_weight}")
         if discriminator_windows and any(int(w) < 2 for w in discriminator_windows):
@@ -469,13 +492,15 @@ class GanModule(GestureModule):
             with torch.no_grad():
                 fake = self._fake(batch)
         hp = self.hparams
-        mismatched = hp.mismatched_speech_weight and len(batch["lengths"]) > 1
+        shift = hp.mismatched_speech_shift
+        mismatched = hp.mismatched_speech_weight and (shift or len(batch["lengths"]) > 1)
         poses, speech, lengths = self._real_and_fake(batch, fake)
-        if mismatched:  # the real poses once more, each with another sequence's speech: one pass of 3B
-            wrong_speech, wrong_lengths = mismatched_speech(batch["speech"], batch["lengths"])
-            poses = torch.cat([poses, batch["motion"]])
-            speech = torch.cat([speech, wrong_speech])
-            lengths = torch.cat([lengths, wrong_lengths])
+        if mismatched:  # the real poses once more, on speech they do not answer: one pass of 3B
+            if shift:
+                wrong = shifted_pairs(batch["motion"], batch["speech"], batch["lengths"], shift)
+            else:
+                wrong = (batch["motion"], *mismatched_speech(batch["speech"], batch["lengths"]))
+            poses, speech, lengths = (torch.cat([a, b]) for a, b in zip((poses, speech, lengths), wrong))
         parts = 3 if mismatched else 2
         scored = self.discriminator.scores(poses, speech, lengths)
         real_scored, fake_scored, *wrong_scored = (
