@@ -47,6 +47,9 @@ def test_true_motion_times_its_speech_and_other_speech_does_not():
     assert wrong["phrase_agreement"] < true["phrase_agreement"] - 0.1
     assert wrong["beat_error_s"] > 3 * true["beat_error_s"]
     assert 0 <= wrong["beat_error_s"] <= BEAT_WINDOW_S
+    # played 0.5 s off, the true motion loses its timing; the motion of other speech has none to lose
+    assert true["beat_error_shifted_s"] > 3 * true["beat_error_s"]
+    assert abs(wrong["beat_error_shifted_s"] - wrong["beat_error_s"]) < 0.05
     # the strokes are fast and the holds slow in the true motion; a smoothed copy is slow in its strokes
     assert true["stroke_wrist_speed"] > 2 * true["hold_wrist_speed"]
     kernel = np.ones(9) / 9

@@ -47,6 +47,11 @@ MEASURES = [
         "beat_error_s", ("motion", "speech_timing", "beat_error_s"), "beat error (s)", "beat error (s)", False
     ),
     Measure(
+        "beat_error_shifted_s",
+        ("motion", "speech_timing", "beat_error_shifted_s"),
+        "beat error, 0.5 s off (s)",
+    ),
+    Measure(
         "stroke_wrist_speed",
         ("motion", "speech_timing", "stroke_wrist_speed"),
         "stroke wrist speed (cm/s)",

@@ -11,6 +11,10 @@ corpus's own sampler. These two measures use the corpus's truth (the plan beside
 - **beat error**: for every accented syllable inside a phrase, the time (s) from the accent to the nearest
   local maximum of the higher hand's wrist height within ``BEAT_WINDOW_S``; ``BEAT_WINDOW_S`` where there is
   none. Beat strokes culminate on the accent's vowel centre, so the true motion scores near 0.
+- **beat error, shifted**: the same beat error with the motion played ``SHIFT_S`` late and ``SHIFT_S`` early
+  against the same speech (the mean of the two; held first or last frame at the ends). Motion dense in wrist
+  peaks finds a peak near every accent at any offset, so the beat error alone rewards density; the difference
+  shifted minus as-is is the part that is timing (the real dev motion: 0.170 against 0.069 s).
 - **stroke and hold wrist speed** (cm/s): the higher hand's wrist speed on the frames inside a phrase within
   ``STROKE_S`` of an accent (the beat strokes) and on those at least ``HOLD_GAP_S`` from every accent (the
   holds between beats). A model that smooths its beats away is slow in the strokes; one whose hands drift
@@ -30,6 +34,7 @@ from gesture_lit.data.corpus_truth import ACTIVE_WRIST_HEIGHT, phrase_intervals,
 from gesture_lit.data.skeleton import UPPER_BODY_JOINTS
 
 BEAT_WINDOW_S = 0.4  # seconds either side of an accent searched for its stroke; also the error if none
+SHIFT_S = 0.5  # seconds the motion is moved against its speech for the shifted beat error
 STROKE_S = 0.1  # seconds either side of an accent that count as its beat stroke
 HOLD_GAP_S = 0.3  # seconds from every accent beyond which a frame inside a phrase counts as a hold
 
@@ -99,24 +104,44 @@ def stroke_and_hold_speeds(
     return speed[inside & (gap <= STROKE_S)], speed[inside & (gap >= HOLD_GAP_S)]
 
 
+def shifted_motion(poses: np.ndarray, frames: int) -> np.ndarray:
+    """(T, D) motion played `frames` late (> 0; its first frame held before it) or early (< 0; its last frame
+    held after it), cut to T frames."""
+    poses = np.asarray(poses)
+    if frames == 0 or len(poses) == 0:
+        return poses
+    k = min(abs(frames), len(poses))
+    if frames > 0:
+        return np.concatenate([np.repeat(poses[:1], k, 0), poses[: len(poses) - k]])
+    return np.concatenate([poses[k:], np.repeat(poses[-1:], k, 0)])
+
+
 def speech_timing(
     motions: Sequence[np.ndarray],
     plans: Sequence[dict],
     fps: float = 20.0,
     joint_names: Sequence[str] = UPPER_BODY_JOINTS,
 ) -> dict[str, float]:
-    """Phrase agreement (mean over utterances), beat error (mean over accents, s) and the stroke and hold wrist
+    """Phrase agreement (mean over utterances), beat error as is and shifted (means over accents, s) and the stroke and hold wrist
     speeds (means over their frames, cm/s) of `motions[i]` answering the speech of `plans[i]`."""
     if len(motions) != len(plans):
         raise ValueError(f"{len(motions)} motions for {len(plans)} plans; expected one per plan")
     agreement = [phrase_agreement(m, p, fps, joint_names) for m, p in zip(motions, plans)]
     errors = [e for m, p in zip(motions, plans) for e in beat_errors(m, p, fps, joint_names)]
+    shift = int(round(SHIFT_S * fps))
+    shifted = [
+        e
+        for m, p in zip(motions, plans)
+        for frames in (shift, -shift)
+        for e in beat_errors(shifted_motion(m, frames), p, fps, joint_names)
+    ]
     strokes, holds = zip(*(stroke_and_hold_speeds(m, p, fps, joint_names) for m, p in zip(motions, plans)))
     strokes, holds = np.concatenate(strokes), np.concatenate(holds)
     return {
         "phrase_agreement": float(np.mean(agreement)),
         "beat_error_s": float(np.mean(errors)) if errors else float("nan"),
         "n_accents": len(errors),
+        "beat_error_shifted_s": float(np.mean(shifted)) if shifted else float("nan"),
         "stroke_wrist_speed": float(strokes.mean()) if len(strokes) else float("nan"),
         "hold_wrist_speed": float(holds.mean()) if len(holds) else float("nan"),
     }
