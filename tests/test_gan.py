@@ -439,6 +439,23 @@ def test_the_mlp_window_head_scores_each_window_on_its_own():
         tiny_gan(discriminator_windows=[4], discriminator_window_head="conv")
 
 
+def wrong_pair_gap(wrong_pairs, **options) -> float:
+    """D's mean score of the fixed training batch's real poses on their own speech minus on `wrong_pairs(batch)`
+    ((poses, speech, lengths)), after 60 iterations of a tiny GAN with `options`."""
+    torch.manual_seed(0)
+    model = tiny_gan(unroll_steps=0, lr_discriminator=3e-2, **options)
+    fit_iterations(model, 60)
+    batch = random_batch(4)  # the batch it was trained on
+    poses, speech, lengths = wrong_pairs(batch)
+    frames = torch.arange(batch["motion"].shape[1])
+    with torch.no_grad():
+        own = torch.sigmoid(model.discriminator(batch["motion"], batch["speech"], batch["lengths"]))
+        wrong = torch.sigmoid(model.discriminator(poses, speech, lengths))
+    return (
+        own[batch["lengths"].unsqueeze(1) > frames].mean() - wrong[lengths.unsqueeze(1) > frames].mean()
+    ).item()
+
+
 def test_a_matching_aware_discriminator_learns_which_speech_the_motion_answers():
     from gesture_lit.models.gan import mismatched_speech
 
@@ -449,19 +466,10 @@ def test_a_matching_aware_discriminator_learns_which_speech_the_motion_answers()
 
     # On a fixed batch, D with the term scores the real poses higher on their own speech than on the next
     # sequence's; without it nothing teaches D the pairing
-    gaps = {}
-    for weight in (0.0, 1.0):
-        torch.manual_seed(0)
-        model = tiny_gan(mismatched_speech_weight=weight, unroll_steps=0, lr_discriminator=3e-2)
-        fit_iterations(model, 60)
-        batch = random_batch(4)
-        wrong, wrong_lengths = mismatched_speech(batch["speech"], batch["lengths"])
-        mask = batch["lengths"].unsqueeze(1) > torch.arange(batch["motion"].shape[1])
-        wrong_mask = wrong_lengths.unsqueeze(1) > torch.arange(batch["motion"].shape[1])
-        with torch.no_grad():
-            own = torch.sigmoid(model.discriminator(batch["motion"], batch["speech"], batch["lengths"]))
-            other = torch.sigmoid(model.discriminator(batch["motion"], wrong, wrong_lengths))
-        gaps[weight] = (own[mask].mean() - other[wrong_mask].mean()).item()
+    def next_speech(batch):
+        return (batch["motion"], *mismatched_speech(batch["speech"], batch["lengths"]))
+
+    gaps = {weight: wrong_pair_gap(next_speech, mismatched_speech_weight=weight) for weight in (0.0, 1.0)}
     assert gaps[1.0] > 0.2 and gaps[1.0] > gaps[0.0] + 0.15, gaps
     with pytest.raises(ValueError, match="mismatched_speech_weight"):
         tiny_gan(mismatched_speech_weight=-1.0)
@@ -486,21 +494,13 @@ def test_shifted_pairs_put_each_sequence_out_of_step_with_its_own_speech():
 
     # D with shifted pairs as fakes learns the timing on a fixed batch: the real poses score higher on their own
     # speech in step than 3 frames out of step; with the term off, it does not
-    gaps = {}
-    for weight in (0.0, 1.0):
-        torch.manual_seed(0)
-        model = tiny_gan(
-            mismatched_speech_weight=weight, mismatched_speech_shift=3, unroll_steps=0, lr_discriminator=3e-2
-        )
-        fit_iterations(model, 60)
-        batch = random_batch(4)
-        shifted = shifted_pairs(batch["motion"], batch["speech"], batch["lengths"], 3)
-        mask = batch["lengths"].unsqueeze(1) > torch.arange(12)
-        shifted_mask = shifted[2].unsqueeze(1) > torch.arange(12)
-        with torch.no_grad():
-            own = torch.sigmoid(model.discriminator(batch["motion"], batch["speech"], batch["lengths"]))
-            off = torch.sigmoid(model.discriminator(*shifted))
-        gaps[weight] = (own[mask].mean() - off[shifted_mask].mean()).item()
+    def three_frames_off(batch):
+        return shifted_pairs(batch["motion"], batch["speech"], batch["lengths"], 3)
+
+    gaps = {
+        weight: wrong_pair_gap(three_frames_off, mismatched_speech_weight=weight, mismatched_speech_shift=3)
+        for weight in (0.0, 1.0)
+    }
     assert gaps[1.0] > 0.2 and gaps[1.0] > gaps[0.0] + 0.15, gaps
     with pytest.raises(ValueError, match="mismatched_speech_shift"):
         tiny_gan(mismatched_speech_shift=-2)

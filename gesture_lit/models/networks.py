@@ -241,6 +241,22 @@ class Generator(nn.Module):
         return pose * mask.unsqueeze(-1).to(pose.dtype)
 
 
+def register_pose_statistics(module: nn.Module, pose_statistics: dict | None, pose_dim: int) -> bool:
+    """Register `pose_statistics` ({"mean", "std"}, pose_dim values each) as the buffers pose_mean and
+    pose_std (std at least 1e-6) of `module`, which standardises its poses with them; False for None."""
+    if pose_statistics is None:
+        return False
+    mean = torch.as_tensor(pose_statistics["mean"], dtype=torch.float32)
+    std = torch.as_tensor(pose_statistics["std"], dtype=torch.float32)
+    if mean.shape != (pose_dim,) or std.shape != (pose_dim,):
+        raise ValueError(
+            f"networks.py: pose_statistics need {pose_dim} values each, got {tuple(mean.shape)}, {tuple(std.shape)}"
+        )
+    module.register_buffer("pose_mean", mean)
+    module.register_buffer("pose_std", std.clamp(min=1e-6))
+    return True
+
+
 class Discriminator(nn.Module):
     """(pose, speech) -> per-frame real/fake logit.
 
@@ -269,16 +285,7 @@ class Discriminator(nn.Module):
         self.speech_dim = speech_dim
         # Standardise each pose dimension before scoring (mean 0, std 1 over the training poses), so a joint that
         # moves little (the head's sway under a shared scale) is as visible to D as the wrists.
-        self.standardize = pose_statistics is not None
-        if self.standardize:
-            mean = torch.as_tensor(pose_statistics["mean"], dtype=torch.float32)
-            std = torch.as_tensor(pose_statistics["std"], dtype=torch.float32)
-            if mean.shape != (pose_dim,) or std.shape != (pose_dim,):
-                raise ValueError(
-                    f"networks.py: pose_statistics need {pose_dim} values each, got {tuple(mean.shape)}, {tuple(std.shape)}"
-                )
-            self.register_buffer("pose_mean", mean)
-            self.register_buffer("pose_std", std.clamp(min=1e-6))
+        self.standardize = register_pose_statistics(self, pose_statistics, pose_dim)
         # The frame-to-frame change too, each dimension over its training std (scaled units per frame), so that
         # too-slow transitions and drifting holds are visible to D, not only the poses they pass through.
         self.velocity = velocity_std is not None
@@ -363,16 +370,7 @@ class WindowMLP(nn.Module):
         super().__init__()
         self.pose_dim = pose_dim
         self.speech_dim = speech_dim
-        self.standardize = pose_statistics is not None
-        if self.standardize:
-            mean = torch.as_tensor(pose_statistics["mean"], dtype=torch.float32)
-            std = torch.as_tensor(pose_statistics["std"], dtype=torch.float32)
-            if mean.shape != (pose_dim,) or std.shape != (pose_dim,):
-                raise ValueError(
-                    f"networks.py: pose_statistics need {pose_dim} values each, got {tuple(mean.shape)}, {tuple(std.shape)}"
-                )
-            self.register_buffer("pose_mean", mean)
-            self.register_buffer("pose_std", std.clamp(min=1e-6))
+        self.standardize = register_pose_statistics(self, pose_statistics, pose_dim)
         self.pose_embed = nn.Linear(pose_dim, embed_dim)
         self.speech_embed = nn.Linear(speech_dim, embed_dim)
         self.hidden = nn.Linear(2 * embed_dim, 2 * hidden_size)
