@@ -94,7 +94,7 @@ gan:
   discriminator_window_weight: 1.0
   # What scores each window length's windows: lstm (a bi-LSTM across the windows, of the frame D's sizes) or mlp
   # (each window on its own, a two-layer perceptron: gesture_lit/models/networks.py WindowMLP, one matrix
-  # product per layer where the LSTM makes a call per time step; ~10x cheaper on the CPU).
+  # product per layer where the LSTM makes a call per time step: benchmarks/bench_window_heads.py).
   discriminator_window_head: lstm
   # A matching-aware D (Reed et al. 2016): real poses paired with another training sequence's speech (the next
   # one in the batch) are fakes too, weighted this much against G's fakes: D's loss is

@@ -195,7 +195,7 @@ class GanModule(GestureModule):
         discriminator_window_weight: each window length's weight in D's and G's adversarial losses, the frames'
             being 1 (`adversarial_loss`).
         discriminator_window_head: "lstm" (a bi-LSTM across each length's windows) or "mlp" (each window on
-            its own, `networks.WindowMLP`: far cheaper).
+            its own, `networks.WindowMLP`: 1.18x the frame D against 1.73x, benchmarks/bench_window_heads.py).
         mismatched_speech_weight: weight of the matching-aware term in D's loss (0 in the paper; Reed et al.
             2016): real poses paired with another sequence's speech (`mismatched_speech`) are fakes too, and D's
             loss is loss_real + (loss_fake + w loss_mismatched) / (1 + w).

@@ -416,9 +416,9 @@ class WindowedDiscriminator(nn.Module):
     (B, ceil(T / w), w * pose_dim) and (B, ceil(T / w), w * speech_dim) (`to_windows`; a sequence's last
     partial window is masked out, at least one window kept), and scores every window with a head of its own:
     `window_head="lstm"`, a bidirectional LSTM of the same sizes across the windows (`Discriminator`), or
-    "mlp", each window on its own by a two-layer perceptron (`WindowMLP`, far cheaper). A stroke's shape and
-    the accent under it are one input there, where the frame discriminator has to assemble them over time
-    steps. Not in the paper (`gan.discriminator_windows`, `gan.discriminator_window_head`). The window heads
+    "mlp", each window on its own by a two-layer perceptron (`WindowMLP`, about a quarter of the cost). A
+    stroke's shape and the accent under it are one input there, where the frame discriminator has to assemble
+    them over time steps. Not in the paper (`gan.discriminator_windows`, `gan.discriminator_window_head`). The window heads
     standardise as the frame one does and see no frame-to-frame change (the frames of a window show it) and
     their window's speech frames, with no context beyond them.
     """
