@@ -347,9 +347,8 @@ def reference_scores(
 
 # Part of every cached reference score's key: bump it when a change to the scoring changes what the same data
 # and settings score (cache entries of the old code are then not read).
-REFERENCES_CODE_VERSION = (
-    3  # 2: the timing score (gesture_metrics.timing); 3: stroke and hold wrist speeds, shifted beat error
-)
+# 2: the timing score (gesture_metrics.timing); 3: stroke and hold wrist speeds, shifted beat error.
+REFERENCES_CODE_VERSION = 3
 
 
 def references_key(

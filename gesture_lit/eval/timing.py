@@ -39,13 +39,19 @@ STROKE_S = 0.1  # seconds either side of an accent that count as its beat stroke
 HOLD_GAP_S = 0.3  # seconds from every accent beyond which a frame inside a phrase counts as a hold
 
 
+def inside_phrases(plan: dict, n_frames: int, fps: float) -> np.ndarray:
+    """(n_frames,) bool: whether each frame's time lies inside one of the plan's phrases."""
+    t = np.arange(n_frames) / fps
+    inside = np.zeros(n_frames, dtype=bool)
+    for start, end in phrase_intervals(plan):
+        inside |= (t >= start) & (t <= end)
+    return inside
+
+
 def phrase_agreement(poses: np.ndarray, plan: dict, fps: float, joint_names: Sequence[str]) -> float:
     """Fraction of frames where "a hand is active" equals "inside a phrase" (see the module docstring)."""
     heights = wrist_heights(poses, joint_names)
-    t = np.arange(len(heights)) / fps
-    inside = np.zeros(len(t), dtype=bool)
-    for start, end in phrase_intervals(plan):
-        inside |= (t >= start) & (t <= end)
+    inside = inside_phrases(plan, len(heights), fps)
     active = (heights > ACTIVE_WRIST_HEIGHT).any(axis=1)
     return float(np.mean(active == inside))
 
@@ -93,9 +99,7 @@ def stroke_and_hold_speeds(
     higher = np.argmax(wrist_heights(poses, names), axis=1)
     speed = speed[np.arange(n), higher]
     t = np.arange(n) / fps
-    inside = np.zeros(n, dtype=bool)
-    for start, end in phrase_intervals(plan):
-        inside |= (t >= start) & (t <= end)
+    inside = inside_phrases(plan, n, fps)
     accents = np.array(
         [float(s["nucleus_s"]) for p in plan["phrases"] for s in p["syllables"] if s["accented"]]
     )
@@ -122,8 +126,9 @@ def speech_timing(
     fps: float = 20.0,
     joint_names: Sequence[str] = UPPER_BODY_JOINTS,
 ) -> dict[str, float]:
-    """Phrase agreement (mean over utterances), beat error as is and shifted (means over accents, s) and the stroke and hold wrist
-    speeds (means over their frames, cm/s) of `motions[i]` answering the speech of `plans[i]`."""
+    """Phrase agreement (mean over utterances), beat error as is and shifted (means over accents, s) and the
+    stroke and hold wrist speeds (means over their frames, cm/s) of `motions[i]` answering the speech of
+    `plans[i]`."""
     if len(motions) != len(plans):
         raise ValueError(f"{len(motions)} motions for {len(plans)} plans; expected one per plan")
     agreement = [phrase_agreement(m, p, fps, joint_names) for m, p in zip(motions, plans)]

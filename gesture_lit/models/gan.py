@@ -503,19 +503,22 @@ class GanModule(GestureModule):
             poses, speech, lengths = (torch.cat([a, b]) for a, b in zip((poses, speech, lengths), wrong))
         parts = 3 if mismatched else 2
         scored = self.discriminator.scores(poses, speech, lengths)
-        real_scored, fake_scored, *wrong_scored = (
+        # per part (real, fake, then the mismatched pairs): [(logits, mask)] of each time scale
+        by_part = [
             [(logits.chunk(parts)[i], mask.chunk(parts)[i]) for logits, mask in scored] for i in range(parts)
-        )
+        ]
+        real_scored, fake_scored = by_part[:2]
         loss_real = adversarial_loss(real_scored, real=True, window_weight=hp.discriminator_window_weight)
         loss_fake = adversarial_loss(fake_scored, real=False, window_weight=hp.discriminator_window_weight)
         stats = {}
         if mismatched:
+            wrong_scored = by_part[2]
             loss_wrong = adversarial_loss(
-                wrong_scored[0], real=False, window_weight=hp.discriminator_window_weight
+                wrong_scored, real=False, window_weight=hp.discriminator_window_weight
             )
             weight = hp.mismatched_speech_weight
             loss_fake = (loss_fake + weight * loss_wrong) / (1.0 + weight)
-            wrong_logits, wrong_mask = wrong_scored[0][0]
+            wrong_logits, wrong_mask = wrong_scored[0]
             stats["d_mismatched"] = masked_mean(torch.sigmoid(wrong_logits.detach()), wrong_mask)
         # the frames' scale gives the logged D(x) and D(G(z))
         real_logits, mask = real_scored[0]
