@@ -109,6 +109,11 @@ gan:
   # the mean D features (D's LSTM output) over real frames and over generated frames. 0 (paper): G learns from
   # D's verdict alone, which says little once D is sure.
   feature_matching_weight: 0.0
+  # The R1 penalty (Mescheder et al. 2018): D's loss adds this weight / 2 x the squared gradient of D's logits on
+  # the real frames with respect to the real poses (scaled units), per real frame (gesture_lit/models/gan.py
+  # r1_penalty). 0 (paper): nothing keeps D from growing steep around the real motion, where a D that wins gives
+  # G no gradient. It costs a second backward pass through D in every D step.
+  r1_weight: 0.0
   # Both learning rates over the run: constant (paper) or cosine (from lr and lr_generator at the first
   # iteration to 0 at the last, trainer.max_steps; gesture_lit/models/gan.py learning_rate_factor). Tried in the
   # quick preset and not kept: docs/experiments/2026-12-17-quick-preset-sixth-round.md.

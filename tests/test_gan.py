@@ -537,3 +537,27 @@ def test_feature_matching_pulls_the_generated_mean_features_to_the_real_ones():
     assert distances[50.0] < 0.5 * distances[0.0]
     with pytest.raises(ValueError, match="feature_matching_weight"):
         tiny_gan(feature_matching_weight=-1.0)
+
+
+def test_the_r1_penalty_keeps_the_discriminator_flat_around_the_real_poses():
+    from gesture_lit.models.gan import r1_penalty
+
+    # D's logit 2 x the pose's first value on each frame: the gradient is 2 on that value, so R1 is 4 per frame
+    poses = torch.zeros(2, 3, 4, requires_grad=True)
+    mask = torch.tensor([[True, True, True], [True, False, False]])
+    assert r1_penalty([(2 * poses[..., 0], mask)], poses).item() == pytest.approx(4.0)
+
+    # On a fixed batch, a D trained with the penalty ends flatter at the real poses than one trained without
+    def steepness(weight: float) -> float:
+        torch.manual_seed(0)
+        model = tiny_gan(unroll_steps=0, lr_discriminator=3e-2, r1_weight=weight)
+        fit_iterations(model, 60)
+        batch = random_batch(4)  # the batch it was trained on
+        real = batch["motion"].clone().requires_grad_(True)
+        scored = model.discriminator.scores(real, batch["speech"], batch["lengths"])
+        return r1_penalty(scored, real).item()
+
+    free, penalised = steepness(0.0), steepness(10.0)
+    assert penalised < 0.3 * free, (free, penalised)
+    with pytest.raises(ValueError, match="r1_weight"):
+        tiny_gan(r1_weight=-1.0)

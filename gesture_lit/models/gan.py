@@ -39,7 +39,11 @@ Options that are not in the paper (off in `experiment=paper`):
   convolution, `networks.speech_embedding`), so an accent is one input, not a bump to be found over time steps;
 - `feature_matching_weight`: G's loss adds weight x the mean squared difference between the mean over real
   frames and the mean over generated frames of D's LSTM features (Salimans et al., "Improved techniques for
-  training GANs", NeurIPS 2016): a signal that does not vanish where D is sure of itself.
+  training GANs", NeurIPS 2016): a signal that does not vanish where D is sure of itself;
+- `r1_weight`: D's loss adds weight / 2 x the squared gradient of D's real-frame logits with respect to the
+  real poses, per real frame (the R1 penalty of Mescheder et al., "Which training methods for GANs do actually
+  converge?", ICML 2018): D cannot grow steep around the real motion, so a D that takes many lasting steps
+  still gives G a gradient (`r1_penalty`).
 
 `unroll_style` says what happens to the unrolled steps:
 - "paper": as above (Algorithm 1): fresh batches and noise, D's parameters and optimizer state restored.
@@ -142,6 +146,17 @@ def shifted_pairs(
     return F.pad(moved, pad), F.pad(heard, pad), (lengths - shift).clamp(min=1)
 
 
+def r1_penalty(real_scored: list, real_poses: torch.Tensor) -> torch.Tensor:
+    """The R1 penalty (Mescheder et al. 2018) before its weight gamma / 2: the squared gradient of D's logits on
+    the real frames with respect to the real poses (B, T, pose_dim, scaled units), summed over the pose values
+    and divided by the real frames. `real_scored` is D's [(logits, mask)] of each time scale for those poses
+    (`networks.Discriminator.scores`); every scale's masked logits are summed. Kept in the graph, so that D's
+    step descends it (a second backward through D)."""
+    total = sum((logits * mask).sum() for logits, mask in real_scored)
+    (gradient,) = torch.autograd.grad(total, real_poses, create_graph=True)
+    return gradient.pow(2).sum() / real_scored[0][1].sum().clamp(min=1)
+
+
 def feature_matching_distance(real: torch.Tensor, fake: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     """Feature matching's distance (Salimans et al. 2016): the mean over feature dimensions of the squared
     difference between the mean real and the mean generated feature vector, each mean over the real frames of
@@ -204,6 +219,8 @@ class GanModule(GestureModule):
             learns when, not only whether, the motion answers the speech.
         feature_matching_weight: weight of feature matching in G's loss (0 in the paper): the mean squared
             difference of the real and generated frames' mean D features (`networks.Discriminator.features`).
+        r1_weight: weight gamma of the R1 penalty in D's loss (0 in the paper; Mescheder et al. 2018):
+            gamma / 2 x the squared gradient of D's real logits with respect to the real poses (`r1_penalty`).
         speech_context_frames: 1 (paper: a per-frame Linear) or an odd number of frames: G and D read the speech
             through a temporal convolution of that width (`networks.speech_embedding`).
         figure_every, validation_seed: see `GestureModule`.
@@ -274,6 +291,7 @@ class GanModule(GestureModule):
         mismatched_speech_weight: float = 0.0,
         mismatched_speech_shift: int = 0,
         feature_matching_weight: float = 0.0,
+        r1_weight: float = 0.0,
         speech_context_frames: int = 1,
         lr_schedule: str = "constant",
         lr_schedule_iterations: int | None = None,
@@ -320,6 +338,8 @@ class GanModule(GestureModule):
             )
         if not feature_matching_weight >= 0.0:
             raise ValueError(f"model.feature_matching_weight must be >= 0, got {feature_matching_weight}")
+        if not r1_weight >= 0.0:
+            raise ValueError(f"model.r1_weight must be >= 0, got {r1_weight}")
         if discriminator_windows and any(int(w) < 2 for w in discriminator_windows):
             raise ValueError(
                 f"model.discriminator_windows must be window lengths of >= 2 frames, got {list(discriminator_windows)}"
@@ -494,7 +514,10 @@ class GanModule(GestureModule):
         hp = self.hparams
         shift = hp.mismatched_speech_shift
         mismatched = hp.mismatched_speech_weight and (shift or len(batch["lengths"]) > 1)
-        poses, speech, lengths = self._real_and_fake(batch, fake)
+        real_poses = batch["motion"]
+        if hp.r1_weight:  # the R1 penalty differentiates D's real logits with respect to these poses
+            real_poses = real_poses.detach().requires_grad_(True)
+        poses, speech, lengths = self._real_and_fake({**batch, "motion": real_poses}, fake)
         if mismatched:  # the real poses once more, on speech they do not answer: one pass of 3B
             if shift:
                 wrong = shifted_pairs(batch["motion"], batch["speech"], batch["lengths"], shift)
@@ -520,11 +543,16 @@ class GanModule(GestureModule):
             loss_fake = (loss_fake + weight * loss_wrong) / (1.0 + weight)
             wrong_logits, wrong_mask = wrong_scored[0]
             stats["d_mismatched"] = masked_mean(torch.sigmoid(wrong_logits.detach()), wrong_mask)
+        penalty = 0.0
+        if hp.r1_weight:
+            r1 = r1_penalty(real_scored, real_poses)
+            penalty = hp.r1_weight / 2 * r1
+            stats["r1"] = r1.detach()
         # the frames' scale gives the logged D(x) and D(G(z))
         real_logits, mask = real_scored[0]
         fake_logits = fake_scored[0][0]
         opt_d.zero_grad()
-        self.manual_backward(loss_real + loss_fake)
+        self.manual_backward(loss_real + loss_fake + penalty)
         grad_norm = self.grad_norm(self.discriminator.parameters())
         self._clip(opt_d)
         opt_d.step()
@@ -642,6 +670,8 @@ class GanModule(GestureModule):
         }
         if "d_mismatched" in stats:  # D(x) with another sequence's speech (mismatched_speech_weight)
             logged["train/d_mismatched"] = stats["d_mismatched"]
+        if "r1" in stats:  # the squared gradient of D's real logits per real frame (r1_weight)
+            logged["train/r1"] = stats["r1"]
         for key in ("mode_seeking_ratio", "variety_error", "feature_matching"):
             if key in g_stats:
                 logged[f"train/{key}"] = g_stats[key]

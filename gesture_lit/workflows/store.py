@@ -85,6 +85,7 @@ MODEL_KEYS_ADDED_LATER = {
     "discriminator_windows": ([], ("discriminator_window_weight", "discriminator_window_head")),
     "discriminator_window_head": ("lstm", ()),
     "feature_matching_weight": (0.0, ()),
+    "r1_weight": (0.0, ()),
     "mismatched_speech_weight": (0.0, ("mismatched_speech_shift",)),
     "mismatched_speech_shift": (0, ()),
     "speech_context_frames": (1, ()),
