@@ -114,6 +114,9 @@ gan:
   # r1_penalty). 0 (paper): nothing keeps D from growing steep around the real motion, where a D that wins gives
   # G no gradient. It costs a second backward pass through D in every D step.
   r1_weight: 0.0
+  # true: the R1 penalty in the first D step of each iteration only, at (1 + unroll_steps) x r1_weight (lazy
+  # regularisation, Karras et al. 2020): one second backward pass per iteration instead of one per D step.
+  r1_lazy: false
   # Both learning rates over the run: constant (paper) or cosine (from lr and lr_generator at the first
   # iteration to 0 at the last, trainer.max_steps; gesture_lit/models/gan.py learning_rate_factor). Tried in the
   # quick preset and not kept: docs/experiments/2026-12-17-quick-preset-sixth-round.md.

@@ -170,6 +170,7 @@ def test_a_setting_of_another_model_does_not_change_a_models_training_signature(
         ("discriminator_window_head", "gan.discriminator_windows=[5,20] gan.discriminator_window_head=mlp"),
         ("feature_matching_weight", "gan.feature_matching_weight=10"),
         ("r1_weight", "gan.r1_weight=1"),
+        ("r1_lazy", "gan.r1_weight=1 gan.r1_lazy=true"),
         ("mismatched_speech_weight", "gan.mismatched_speech_weight=1"),
         ("mismatched_speech_shift", "gan.mismatched_speech_weight=1 gan.mismatched_speech_shift=6"),
         ("speech_context_frames", "net.speech_context_frames=9"),

@@ -561,3 +561,19 @@ def test_the_r1_penalty_keeps_the_discriminator_flat_around_the_real_poses():
     assert penalised < 0.3 * free, (free, penalised)
     with pytest.raises(ValueError, match="r1_weight"):
         tiny_gan(r1_weight=-1.0)
+
+
+@pytest.mark.parametrize("lazy, expected", [(False, [2.0, 2.0, 2.0, 2.0]), (True, [8.0, 0.0, 0.0, 0.0])])
+def test_the_lazy_r1_penalty_comes_once_per_iteration_at_the_weight_of_all_its_d_steps(lazy, expected):
+    model = tiny_gan(unroll_style="kept", unroll_steps=3, r1_weight=2.0, r1_lazy=lazy)
+    weights, d_step = [], model._discriminator_step
+
+    def recording_step(*args, r1_weight=0.0, **kwargs):
+        weights.append(r1_weight)
+        return d_step(*args, r1_weight=r1_weight, **kwargs)
+
+    model._discriminator_step = recording_step
+    fit_iterations(model, iterations=1)
+    assert weights == expected
+    with pytest.raises(ValueError, match="r1_lazy"):
+        tiny_gan(r1_lazy=True)

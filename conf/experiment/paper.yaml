@@ -23,6 +23,7 @@ gan:
   discriminator_window_head: lstm   # (no windows: nothing scores them)
   feature_matching_weight: 0.0      # G learns from D's verdict alone
   r1_weight: 0.0                    # D's gradient on the real motion is free
+  r1_lazy: false                    # (no penalty: nothing to apply lazily)
   mismatched_speech_weight: 0.0     # D sees real motion on its own speech only
   mismatched_speech_shift: 0
 data:

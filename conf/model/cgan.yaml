@@ -36,6 +36,7 @@ model:
   mismatched_speech_shift: ${gan.mismatched_speech_shift}    # 0: another sequence's speech; n: its own, n frames off
   feature_matching_weight: ${gan.feature_matching_weight}  # G matches D's mean features (conf/train.yaml gan)
   r1_weight: ${gan.r1_weight}      # D's gradient on the real motion is penalised (conf/train.yaml gan)
+  r1_lazy: ${gan.r1_lazy}          # ... in the first D step of each iteration only (conf/train.yaml gan)
   figure_every: 1                  # log a wrist-height figure every N validations
   validation_seed: 1234            # fixed noise for dev-set validation
   lr_schedule: ${gan.lr_schedule}  # learning-rate schedule of both networks (conf/train.yaml gan)

@@ -43,7 +43,9 @@ Options that are not in the paper (off in `experiment=paper`):
 - `r1_weight`: D's loss adds weight / 2 x the squared gradient of D's real-frame logits with respect to the
   real poses, per real frame (the R1 penalty of Mescheder et al., "Which training methods for GANs do actually
   converge?", ICML 2018): D cannot grow steep around the real motion, so a D that takes many lasting steps
-  still gives G a gradient (`r1_penalty`).
+  still gives G a gradient (`r1_penalty`); `r1_lazy`: only in the first D step of each iteration, at (1 + k) x
+  the weight (the lazy regularisation of Karras et al., "Analyzing and improving the image quality of
+  StyleGAN", CVPR 2020), for one second backward pass per iteration instead of 1 + k.
 
 `unroll_style` says what happens to the unrolled steps:
 - "paper": as above (Algorithm 1): fresh batches and noise, D's parameters and optimizer state restored.
@@ -221,6 +223,7 @@ class GanModule(GestureModule):
             difference of the real and generated frames' mean D features (`networks.Discriminator.features`).
         r1_weight: weight gamma of the R1 penalty in D's loss (0 in the paper; Mescheder et al. 2018):
             gamma / 2 x the squared gradient of D's real logits with respect to the real poses (`r1_penalty`).
+        r1_lazy: the R1 penalty in the first D step of each iteration only, at (1 + unroll_steps) x r1_weight.
         speech_context_frames: 1 (paper: a per-frame Linear) or an odd number of frames: G and D read the speech
             through a temporal convolution of that width (`networks.speech_embedding`).
         figure_every, validation_seed: see `GestureModule`.
@@ -292,6 +295,7 @@ class GanModule(GestureModule):
         mismatched_speech_shift: int = 0,
         feature_matching_weight: float = 0.0,
         r1_weight: float = 0.0,
+        r1_lazy: bool = False,
         speech_context_frames: int = 1,
         lr_schedule: str = "constant",
         lr_schedule_iterations: int | None = None,
@@ -340,6 +344,8 @@ class GanModule(GestureModule):
             raise ValueError(f"model.feature_matching_weight must be >= 0, got {feature_matching_weight}")
         if not r1_weight >= 0.0:
             raise ValueError(f"model.r1_weight must be >= 0, got {r1_weight}")
+        if r1_lazy and not r1_weight:
+            raise ValueError("model.r1_lazy applies the R1 penalty lazily: it needs model.r1_weight > 0")
         if discriminator_windows and any(int(w) < 2 for w in discriminator_windows):
             raise ValueError(
                 f"model.discriminator_windows must be window lengths of >= 2 frames, got {list(discriminator_windows)}"
@@ -506,8 +512,11 @@ class GanModule(GestureModule):
         """D's frame logits (2B, T): the batch's real poses, then `fake` (`_real_and_fake`)."""
         return self.discriminator(*self._real_and_fake(batch, fake))
 
-    def _discriminator_step(self, batch: dict, opt_d, fake: torch.Tensor | None = None) -> dict:
-        """One D update; returns its losses, D(x) and D(G(z)) before it, and the fakes it used."""
+    def _discriminator_step(
+        self, batch: dict, opt_d, fake: torch.Tensor | None = None, r1_weight: float = 0.0
+    ) -> dict:
+        """One D update, its loss with the R1 penalty at `r1_weight` (0: none); returns its losses, D(x) and
+        D(G(z)) before it, and the fakes it used."""
         if fake is None:
             with torch.no_grad():
                 fake = self._fake(batch)
@@ -515,7 +524,7 @@ class GanModule(GestureModule):
         shift = hp.mismatched_speech_shift
         mismatched = hp.mismatched_speech_weight and (shift or len(batch["lengths"]) > 1)
         real_poses = batch["motion"]
-        if hp.r1_weight:  # the R1 penalty differentiates D's real logits with respect to these poses
+        if r1_weight:  # the R1 penalty differentiates D's real logits with respect to these poses
             real_poses = real_poses.detach().requires_grad_(True)
         poses, speech, lengths = self._real_and_fake({**batch, "motion": real_poses}, fake)
         if mismatched:  # the real poses once more, on speech they do not answer: one pass of 3B
@@ -544,9 +553,9 @@ class GanModule(GestureModule):
             wrong_logits, wrong_mask = wrong_scored[0]
             stats["d_mismatched"] = masked_mean(torch.sigmoid(wrong_logits.detach()), wrong_mask)
         penalty = 0.0
-        if hp.r1_weight:
+        if r1_weight:
             r1 = r1_penalty(real_scored, real_poses)
-            penalty = hp.r1_weight / 2 * r1
+            penalty = r1_weight / 2 * r1
             stats["r1"] = r1.detach()
         # the frames' scale gives the logged D(x) and D(G(z))
         real_logits, mask = real_scored[0]
@@ -629,11 +638,16 @@ class GanModule(GestureModule):
         batches = split_batch(batch, self.batches_per_iteration)
         first = batches[0]
         self._last_training_batch = {k: first[k].detach() for k in ("motion", "speech", "lengths")}
-        stats = self._discriminator_step(first, opt_d)
+        unroll_steps = self.hparams.unroll_steps
+        r1_weight = self.hparams.r1_weight
+        if self.hparams.r1_lazy:  # once per iteration, for all of its 1 + k D steps
+            r1_weight, unrolled_r1_weight = r1_weight * (1 + unroll_steps), 0.0
+        else:
+            unrolled_r1_weight = r1_weight
+        stats = self._discriminator_step(first, opt_d, r1_weight=r1_weight)
         with torch.no_grad():
             after_real, after_fake = self._score_real_and_fake(first, stats["fake"]).chunk(2)
 
-        unroll_steps = self.hparams.unroll_steps
         style = self.hparams.unroll_style
         saved_parameters = saved_optimizer = None
         if unroll_steps:
@@ -645,9 +659,9 @@ class GanModule(GestureModule):
                 saved_optimizer = copy.deepcopy(opt_d.optimizer.state_dict())
             for step in range(1, unroll_steps + 1):
                 if style in FRESH_BATCH_STYLES:
-                    self._discriminator_step(batches[step], opt_d)
+                    self._discriminator_step(batches[step], opt_d, r1_weight=unrolled_r1_weight)
                 else:
-                    self._discriminator_step(first, opt_d, fake=stats["fake"])
+                    self._discriminator_step(first, opt_d, fake=stats["fake"], r1_weight=unrolled_r1_weight)
         self.check_finite(d_loss_real=stats["d_loss_real"], d_loss_fake=stats["d_loss_fake"])
         g_stats = self._generator_step(first, opt_g)
         self.check_finite(g_loss=g_stats["g_loss"])
