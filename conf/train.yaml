@@ -170,7 +170,8 @@ eval:
   # has collapsed (its generator ignores z); its metrics.json says so.
   collapse_fraction: 0.02
   # Which weights the test evaluation (and a later run reusing the model) uses: last (paper: the generator of
-  # the last iteration) or best (checkpoints/best.ckpt, the best dev KDE so far: model selection on dev).
+  # the last iteration) or best (checkpoints/best.ckpt, the best dev KDE so far: model selection on dev; that
+  # KDE is the mean over model.validation_samples generations of the dev split, conf/model/cgan.yaml).
   checkpoint: last
   # Also score, with the same protocol and seeds, what brackets a model (metrics.json "references", Table 1's
   # extra rows): the embedded corpus's true sampler (its own generator: the achievable ceiling) and real

@@ -577,3 +577,8 @@ def test_the_lazy_r1_penalty_comes_once_per_iteration_at_the_weight_of_all_its_d
     assert weights == expected
     with pytest.raises(ValueError, match="r1_lazy"):
         tiny_gan(r1_lazy=True)
+
+
+def test_a_validation_of_no_generations_is_one_clear_error():
+    with pytest.raises(ValueError, match="validation_samples"):
+        tiny_gan(validation_samples=0)

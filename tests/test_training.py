@@ -457,3 +457,29 @@ def test_the_data_reaches_the_model_one_way_and_nothing_writes_back_into_the_con
     assert list(chosen.data.joints) == list(datamodule.settings.joints) and len(chosen.data.joints) == 11
     assert OmegaConf.to_container(cfg) == composed  # cfg as composed: nothing written back
     assert composed["data"]["joints"] != list(datamodule.settings.joints)
+
+
+def test_the_dev_kde_that_picks_the_best_checkpoint_averages_validation_samples_generations(
+    tmp_path, shared_cache, monkeypatch
+):
+    import gesture_lit.models.base as base
+
+    scored, kde = [], base.kde_log_likelihood
+
+    def recording_kde(generated, real, **kwargs):
+        score = kde(generated, real, **kwargs)
+        scored.append((generated.copy(), float(score.mean)))
+        return score
+
+    monkeypatch.setattr(base, "kde_log_likelihood", recording_kde)
+    overrides = [
+        "model=unrolled_cgan",
+        "experiment=tiny",
+        "trainer.max_steps=2",
+        "model.validation_samples=3",
+    ]
+    metrics = train(compose_config(overrides, tmp_path, shared_cache))
+    assert len(scored) == 3  # one validation (val_check_interval 2), three generations of the dev split
+    (first, a), (second, b), (third, c) = scored
+    assert not np.allclose(first, second) and not np.allclose(second, third)
+    assert metrics["dev_last"]["kde"] == pytest.approx((a + b + c) / 3, rel=1e-5)

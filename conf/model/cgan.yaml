@@ -39,5 +39,6 @@ model:
   r1_lazy: ${gan.r1_lazy}          # ... in the first D step of each iteration only (conf/train.yaml gan)
   figure_every: 1                  # log a wrist-height figure every N validations
   validation_seed: 1234            # fixed noise for dev-set validation
+  validation_samples: 1            # dev generations val/kde (the best checkpoint's score) averages
   lr_schedule: ${gan.lr_schedule}  # learning-rate schedule of both networks (conf/train.yaml gan)
   lr_schedule_iterations: ${trainer.max_steps}  # a schedule's length: the run's iterations

@@ -2,7 +2,8 @@
 
 A subclass implements `generate(batch, noise=None)` (scaled poses, (B, T, D)) and `training_step`. Validation
 generates the dev split with fixed noise and logs, in original units (the data module's scaler inverts):
-- `val/kde`: the paper's KDE log-likelihood of the real dev frames under the generated ones (one seed);
+- `val/kde`: the paper's KDE log-likelihood of the real dev frames under the generated ones, the mean over
+  `validation_samples` generations of the split (1: one seed), each from fixed noise;
 - `val/mse`: mean squared error against the real poses (file units squared);
 - `val/noise_spread`: mean distance between two generations of the same utterance with different noise
   (0 for a deterministic model), in file units per value;
@@ -103,10 +104,13 @@ class GestureModule(L.LightningModule):
         model is built (`gesture_lit.workflows.training.build_datamodule`). 1 unless a model overrides it."""
         return 1
 
-    def __init__(self, figure_every: int = 1, validation_seed: int = 1234):
+    def __init__(self, figure_every: int = 1, validation_seed: int = 1234, validation_samples: int = 1):
         super().__init__()
+        if int(validation_samples) < 1:
+            raise ValueError(f"model.validation_samples must be >= 1, got {validation_samples}")
         self.figure_every = figure_every
         self.validation_seed = validation_seed
+        self.validation_samples = int(validation_samples)
         self._val_outputs: list[dict] = []
         self._validations = 0
         # A prepared `gesture_lit.eval.standard.GestureMetrics` (set by the training script), or None.
@@ -148,10 +152,16 @@ class GestureModule(L.LightningModule):
             if self.is_generative
             else first
         )
+        # the further generations val/kde averages (after the two above, so they leave them as they were)
+        more = [
+            self.validation_generate(batch, self.validation_noise_for(batch, generator)).detach().cpu()
+            for _ in range(self.validation_samples - 2 if self.is_generative else 0)
+        ]
         self._val_outputs.append(
             {
                 "generated": first.detach().cpu(),
                 "second": second.detach().cpu(),
+                "more": more,
                 "real": batch["motion"].detach().cpu(),
                 "lengths": batch["lengths"].cpu(),
             }
@@ -163,14 +173,16 @@ class GestureModule(L.LightningModule):
         # Original units where the data module can invert its scaling; scaled units otherwise.
         datamodule = self.trainer.datamodule
         unscale = getattr(datamodule, "unscale_motion", lambda x: x)
-        generated, second, real = [], [], []
+        generated, second, more, real = [], [], [], []
         for out in self._val_outputs:
             mask = length_mask(out["lengths"], out["real"].shape[1])
             generated.append(out["generated"][mask])
             second.append(out["second"][mask])
+            more.append([sample[mask] for sample in out["more"]])
             real.append(out["real"][mask])
         generated = unscale(torch.cat(generated).double()).numpy()
         second = unscale(torch.cat(second).double()).numpy()
+        more = [unscale(torch.cat(sample).double()).numpy() for sample in zip(*more)]
         real = unscale(torch.cat(real).double()).numpy()
         n_sequences = sum(len(out["lengths"]) for out in self._val_outputs)
         bones = {}
@@ -178,9 +190,15 @@ class GestureModule(L.LightningModule):
             error = bone_length_error([generated], datamodule.parents, datamodule.reference_link_lengths())
             bones = {"val/bone_error_mean": error["mean"], "val/bone_error_p95": error["p95"]}
         score = kde_log_likelihood(generated, real, n_sequences=n_sequences)
+        kde = float(score.mean)
+        if self.validation_samples > 1 and self.is_generative:  # the mean over that many generations
+            others = [second, *more][: self.validation_samples - 1]
+            kde = (
+                kde + sum(float(kde_log_likelihood(g, real, n_sequences=n_sequences).mean) for g in others)
+            ) / (1 + len(others))
         distances = sample_distances([generated], real, second=second)
         metrics = {
-            "val/kde": float(score.mean),
+            "val/kde": kde,
             "val/kde_bandwidth": float(score.bandwidth),
             "val/mse": distances["mse"],
             "val/noise_spread": distances["noise_spread"],

@@ -226,7 +226,7 @@ class GanModule(GestureModule):
         r1_lazy: the R1 penalty in the first D step of each iteration only, at (1 + unroll_steps) x r1_weight.
         speech_context_frames: 1 (paper: a per-frame Linear) or an odd number of frames: G and D read the speech
             through a temporal convolution of that width (`networks.speech_embedding`).
-        figure_every, validation_seed: see `GestureModule`.
+        figure_every, validation_seed, validation_samples: see `GestureModule`.
     """
 
     @classmethod
@@ -301,8 +301,11 @@ class GanModule(GestureModule):
         lr_schedule_iterations: int | None = None,
         figure_every: int = 1,
         validation_seed: int = 1234,
+        validation_samples: int = 1,
     ):
-        super().__init__(figure_every=figure_every, validation_seed=validation_seed)
+        super().__init__(
+            figure_every=figure_every, validation_seed=validation_seed, validation_samples=validation_samples
+        )
         if unroll_style not in UNROLL_STYLES:
             raise ValueError(f"model.unroll_style must be one of {UNROLL_STYLES}, got {unroll_style!r}")
         if unroll_steps < 0:

@@ -90,6 +90,7 @@ MODEL_KEYS_ADDED_LATER = {
     "mismatched_speech_weight": (0.0, ("mismatched_speech_shift",)),
     "mismatched_speech_shift": (0, ()),
     "speech_context_frames": (1, ()),
+    "validation_samples": (1, ()),
 }
 
 
