@@ -66,6 +66,10 @@ gan:
   # up as min(ema_decay, (1 + n) / (10 + n)) after n G steps (gesture_lit/models/gan.py _update_ema), which
   # reaches 0.99 only at n = 890 and 0.995 at n = 1,790: within 300 iterations only the ramp acts.
   ema_decay: null
+  # The 10 in that ramp, (1 + n) / (ema_warmup + n): until ema_decay caps it, the average spans about the last
+  # n / (ema_warmup - 1) G steps (10: a ninth of the run so far; 2: all of it, equally weighted). > 1; only with
+  # an ema_decay.
+  ema_warmup: 10
   # Mode seeking (Mao et al. 2019): G's loss adds this weight / (distance between two samples for the same
   # speech per distance between their noise vectors). 0 (paper): nothing stops G from ignoring z.
   mode_seeking_weight: 0.0

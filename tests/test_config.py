@@ -175,6 +175,7 @@ def test_a_setting_of_another_model_does_not_change_a_models_training_signature(
         ("mismatched_speech_shift", "gan.mismatched_speech_weight=1 gan.mismatched_speech_shift=6"),
         ("speech_context_frames", "net.speech_context_frames=9"),
         ("validation_samples", "model.validation_samples=3"),
+        ("ema_warmup", "gan.ema_warmup=4"),
     ],
 )
 def test_a_later_gan_option_reaches_the_model_and_off_keeps_the_old_signature(key, override, tmp_path):

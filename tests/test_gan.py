@@ -214,6 +214,36 @@ def test_ema_weights_trail_the_generator_and_are_what_generation_uses():
     assert all(not p.requires_grad for p in model.generator_ema.parameters())
 
 
+def test_an_ema_warmup_of_2_averages_the_initial_generator_and_every_g_step_equally():
+    torch.manual_seed(0)
+    model = tiny_gan(ema_decay=0.999, ema_warmup=2)
+    seen = [copy.deepcopy(model.generator.state_dict())]
+    update = model._update_ema
+
+    def recording_update():  # G's weights as each update finds them
+        seen.append(copy.deepcopy(model.generator.state_dict()))
+        update()
+
+    model._update_ema = recording_update
+    fit_iterations(model, 5)
+    assert len(seen) == 6
+    average = model.generator_ema.state_dict()
+    for name, value in average.items():
+        mean = torch.stack([state[name] for state in seen]).mean(0)
+        torch.testing.assert_close(value, mean, rtol=1e-5, atol=1e-6)
+    # the default warm-up weights the recent steps more: not the plain mean
+    torch.manual_seed(0)
+    default = tiny_gan(ema_decay=0.999)
+    fit_iterations(default, 5)
+    assert not same_state(default.generator_ema.state_dict(), average)
+    for options, message in (
+        ({"ema_decay": 0.9, "ema_warmup": 1}, "model.ema_warmup must be > 1"),
+        ({"ema_warmup": 4}, "model.ema_warmup=4 shapes the moving average: it needs model.ema_decay"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            tiny_gan(**options)
+
+
 def test_without_ema_generation_uses_the_generator():
     model = tiny_gan()
     assert model.generator_ema is None and "ema_updates" not in model.state_dict()

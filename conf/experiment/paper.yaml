@@ -15,6 +15,7 @@ gan:
   unroll_style: paper
   gradient_clip: null
   ema_decay: null         # the last iterate's weights
+  ema_warmup: 10          # (no average: nothing to warm up)
   mode_seeking_weight: 0.0
   variety_weight: 0.0
   discriminator_standardize: false  # D sees the poses as G makes them

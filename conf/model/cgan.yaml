@@ -23,6 +23,7 @@ model:
   speech_context_frames: ${net.speech_context_frames}  # speech read with its context (conf/train.yaml net)
   skeleton_output: ${net.skeleton_output}  # G's skeleton-keeping output layer (conf/train.yaml net)
   ema_decay: ${gan.ema_decay}      # evaluate with a moving average of G's weights (conf/train.yaml gan)
+  ema_warmup: ${gan.ema_warmup}    # how fast that average's span grows (conf/train.yaml gan)
   mode_seeking_weight: ${gan.mode_seeking_weight}  # G pays for ignoring its noise (conf/train.yaml gan)
   variety_weight: ${gan.variety_weight}        # G learns the real motion from its closest sample (conf/train.yaml gan)
   variety_samples: ${gan.variety_samples}

@@ -46,12 +46,15 @@ from gesture_lit.eval.plots import wrist_height_figure
 
 
 @torch.no_grad()
-def update_moving_average(average: torch.nn.Module, current: torch.nn.Module, decay: float, updates) -> None:
+def update_moving_average(
+    average: torch.nn.Module, current: torch.nn.Module, decay: float, updates, warmup: float = 10.0
+) -> None:
     """One update of `average`'s weights towards `current`'s: average <- rate average + (1 - rate) current, with
-    the warm-up rate = min(decay, (1 + n) / (10 + n)) over the first n updates; `updates` (a 0-d integer
-    buffer of the model, n) is incremented in place."""
+    the warm-up rate = min(decay, (1 + n) / (warmup + n)) after n updates, so that until `decay` caps it the
+    average spans about the last (warmup + n) / (warmup - 1) updates (warmup 2: all of them, equally weighted);
+    `updates` (a 0-d integer buffer of the model, n) is incremented in place."""
     n = int(updates)
-    rate = min(decay, (1 + n) / (10 + n))
+    rate = min(decay, (1 + n) / (warmup + n))
     for mean, value in zip(average.parameters(), current.parameters()):
         mean.lerp_(value, 1.0 - rate)
     updates += 1

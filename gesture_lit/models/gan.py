@@ -13,7 +13,7 @@ Options that are not in the paper (off in `experiment=paper`):
 - `skeleton_output`: G's last layer keeps the skeleton (`networks.SkeletonPose`: link directions and lengths
   in the training data's ranges, positions by forward kinematics) instead of 33 free coordinates;
 - `ema_decay`: evaluation and generation use an exponential moving average of G's weights (updated after
-  every G step, with a warm-up `min(decay, (1 + n) / (10 + n))` over the first updates); training uses G;
+  every G step, with a warm-up `min(decay, (1 + n) / (ema_warmup + n))` after n updates); training uses G;
 - `mode_seeking_weight`: G's loss adds weight / (ratio + 1e-5), ratio = mean |G(s, z1) - G(s, z2)| /
   mean |z1 - z2| over two noise draws for the same speech (Mao et al., "Mode seeking generative adversarial
   networks for diverse image synthesis", CVPR 2019): a generator that ignores its noise pays for it;
@@ -195,6 +195,9 @@ class GanModule(GestureModule):
         skeleton: the data's skeleton statistics (`GestureDataModule.skeleton_statistics`, set by the
             training script like the dimensions).
         ema_decay: None (paper) or the decay of the moving average of G's weights used for evaluation.
+        ema_warmup: the average's warm-up, rate min(ema_decay, (1 + n) / (ema_warmup + n)) after n G steps
+            (`base.update_moving_average`): until ema_decay caps it, the average spans about the last
+            n / (ema_warmup - 1) G steps; > 1.
         mode_seeking_weight: weight of the mode-seeking term in G's loss (0 in the paper).
         variety_weight, variety_samples: weight of the variety term in G's loss (0 in the paper) and how many
             samples per speech it takes the closest of.
@@ -281,6 +284,7 @@ class GanModule(GestureModule):
         skeleton_output: bool = False,
         skeleton: dict | None = None,
         ema_decay: float | None = None,
+        ema_warmup: float = 10.0,
         mode_seeking_weight: float = 0.0,
         variety_weight: float = 0.0,
         variety_samples: int = 4,
@@ -363,6 +367,10 @@ class GanModule(GestureModule):
             )
         if ema_decay is not None and not 0.0 < ema_decay < 1.0:
             raise ValueError(f"model.ema_decay must be null or in (0, 1), got {ema_decay}")
+        if not ema_warmup > 1.0:
+            raise ValueError(f"model.ema_warmup must be > 1, got {ema_warmup}")
+        if ema_warmup != 10.0 and not ema_decay:
+            raise ValueError(f"model.ema_warmup={ema_warmup} shapes the moving average: it needs model.ema_decay")
         betas = tuple(float(b) for b in betas)  # plain floats, so checkpoints load with weights_only=True
         # plain ints (a ListConfig would not load with weights_only=True); [] is the paper's frame D
         discriminator_windows = [int(w) for w in discriminator_windows] if discriminator_windows else None
@@ -466,7 +474,11 @@ class GanModule(GestureModule):
     def _update_ema(self) -> None:
         if self.generator_ema is not None:
             update_moving_average(
-                self.generator_ema, self.generator, self.hparams.ema_decay, self.ema_updates
+                self.generator_ema,
+                self.generator,
+                self.hparams.ema_decay,
+                self.ema_updates,
+                warmup=self.hparams.ema_warmup,
             )
 
     # -- Algorithm 1 ------------------------------------------------------------------------------------

@@ -91,6 +91,7 @@ MODEL_KEYS_ADDED_LATER = {
     "mismatched_speech_shift": (0, ()),
     "speech_context_frames": (1, ()),
     "validation_samples": (1, ()),
+    "ema_warmup": (10, ()),
 }
 
 
