@@ -370,7 +370,9 @@ class GanModule(GestureModule):
         if not ema_warmup > 1.0:
             raise ValueError(f"model.ema_warmup must be > 1, got {ema_warmup}")
         if ema_warmup != 10.0 and not ema_decay:
-            raise ValueError(f"model.ema_warmup={ema_warmup} shapes the moving average: it needs model.ema_decay")
+            raise ValueError(
+                f"model.ema_warmup={ema_warmup} shapes the moving average: it needs model.ema_decay"
+            )
         betas = tuple(float(b) for b in betas)  # plain floats, so checkpoints load with weights_only=True
         # plain ints (a ListConfig would not load with weights_only=True); [] is the paper's frame D
         discriminator_windows = [int(w) for w in discriminator_windows] if discriminator_windows else None
