@@ -193,12 +193,12 @@ class GestureModule(L.LightningModule):
             error = bone_length_error([generated], datamodule.parents, datamodule.reference_link_lengths())
             bones = {"val/bone_error_mean": error["mean"], "val/bone_error_p95": error["p95"]}
         score = kde_log_likelihood(generated, real, n_sequences=n_sequences)
-        kde = float(score.mean)
-        if self.validation_samples > 1 and self.is_generative:  # the mean over that many generations
-            others = [second, *more][: self.validation_samples - 1]
-            kde = (
-                kde + sum(float(kde_log_likelihood(g, real, n_sequences=n_sequences).mean) for g in others)
-            ) / (1 + len(others))
+        # val/kde: the mean over validation_samples generations (a deterministic model has one)
+        others = [second, *more][: self.validation_samples - 1] if self.is_generative else []
+        scores = [float(score.mean)] + [
+            float(kde_log_likelihood(g, real, n_sequences=n_sequences).mean) for g in others
+        ]
+        kde = sum(scores) / len(scores)
         distances = sample_distances([generated], real, second=second)
         metrics = {
             "val/kde": kde,
